@@ -14,12 +14,19 @@ import time
 from dataclasses import dataclass, field
 
 import FreeCAD  # noqa: F401  (FreeCAD must be imported before Part)
+import numpy as np
 import Part
 
 from freecad_blend.errors import BlendError
 from freecad_blend.kernel.rolling_ball import RadiusLaw
 from freecad_blend.occ.assemble import AssemblyInput, assemble
-from freecad_blend.occ.edge_blend import EdgeBlend, build_edge_blend, element_name
+from freecad_blend.occ.edge_blend import (
+    EdgeBlend,
+    build_edge_blend,
+    element_name,
+    tangent_joint,
+    tangent_pairs,
+)
 
 log = logging.getLogger(__name__)
 
@@ -168,7 +175,20 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
             continue
         for vx in e.Vertexes:
             at_vertex.setdefault(element_name(shape, vx, "Vertex"), []).append(n)
-    corners = {v: es for v, es in at_vertex.items() if len(es) >= 2}
+    # tangent joints: two blended edges continuing each other through a vertex where the faces
+    # on each side are G1: the blends meet there at a common section, no corner
+    joints = {}
+    for vname, pairs in tangent_pairs(shape, names).items():
+        if len(at_vertex[vname]) != 2:
+            raise BlendError(
+                f"{vname}: the blends of {' and '.join(pairs[0])} continue each other "
+                f"tangentially there, and {len(at_vertex[vname]) - 2} more blended edges meet "
+                "at it; a tangent chain and another blended edge at one vertex are not supported",
+                place=vname,
+            )
+        joints[vname] = tangent_joint(shape, vname, *pairs[0], blended=set(names))
+        _check_joint_radius(shape, vname, joints[vname].edges, laws)
+    corners = {v: es for v, es in at_vertex.items() if len(es) >= 2 and v not in joints}
     vertex_module = None
     if corners:
         try:
@@ -210,7 +230,15 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
                     sb[vname] = setbacks_by_end[(vname, n)]
                 elif vname in setbacks_by_vertex:
                     sb[vname] = setbacks_by_vertex[vname]
-        blends[n] = build_edge_blend(shape, n, laws[n], tolerance=tolerance, setbacks=sb)
+        jn = {}
+        if not e.isClosed():
+            for vx in e.Vertexes:
+                vname = element_name(shape, vx, "Vertex")
+                if vname in joints:
+                    jn[vname] = joints[vname]
+        blends[n] = build_edge_blend(shape, n, laws[n], tolerance=tolerance, setbacks=sb, joints=jn)
+    for vname, joint in joints.items():
+        _check_joint_sections(vname, [blends[n] for n in joint.edges], tolerance)
 
     data = AssemblyInput(removed_edges=set(names))
     for n, b in blends.items():
@@ -233,6 +261,13 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
                     if beyond in (b.face_a, b.face_b):
                         data.new_edges.setdefault(beyond, []).append(ext)
             data.new_edges.setdefault(cut.cap_face, []).append(cut.arc)
+        for vname, ename, point in b.joint_cuts:
+            data.removed_vertices.add(vname)
+            known = data.cuts.setdefault(ename, [])
+            if not any(float(np.linalg.norm(q - point)) <= 1e-9 for q in known):
+                known.append(point)
+        for vname in b.joint_sections:
+            data.removed_vertices.add(vname)
         if b.closed:
             e = shape.Edges[int(n[4:]) - 1]
             data.removed_vertices.add(element_name(shape, e.Vertexes[0], "Vertex"))
@@ -280,6 +315,42 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         seconds=time.perf_counter() - start,
     )
     return BlendResult(shape=solid, faces=roles, report=report, blends=blends)
+
+
+def _check_joint_radius(shape, vname, edges, laws):
+    """The two blends of a tangent joint must have the same radius at the vertex."""
+    vx = shape.Vertexes[int(vname[6:]) - 1]
+    radii = []
+    for n in edges:
+        e = shape.Edges[int(n[4:]) - 1]
+        at_start = (e.valueAt(e.FirstParameter) - vx.Point).Length <= (
+            e.valueAt(e.LastParameter) - vx.Point
+        ).Length
+        radii.append(float(laws[n](0.0 if at_start else 1.0)))
+    if abs(radii[0] - radii[1]) > 1e-9 * max(1.0, max(radii)):
+        raise BlendError(
+            f"{vname}: the blends of {edges[0]} ({radii[0]:g} mm) and {edges[1]} "
+            f"({radii[1]:g} mm) continue each other tangentially there with different radii; "
+            "give them the same radius at the vertex",
+            place=vname,
+        )
+
+
+def _check_joint_sections(vname, pair, tolerance):
+    """Both blends of a tangent joint end on the same ball section (centre and contacts within
+    the fit tolerance), else the chain cannot be sewn there."""
+    s1, s2 = (b.joint_sections[vname] for b in pair)
+    c2 = [s2.contact_a, s2.contact_b]
+    gap = float(np.linalg.norm(s1.centre - s2.centre))
+    for p in (s1.contact_a, s1.contact_b):
+        gap = max(gap, min(float(np.linalg.norm(p - q)) for q in c2))
+    if gap > 0.2 * tolerance:
+        raise BlendError(
+            f"{vname}: the blends of {pair[0].edge} and {pair[1].edge} end on different balls "
+            f"there ({gap:.3g} mm apart); the faces on each side are tangent at the vertex but "
+            "their smooth edges do not lie in its normal plane",
+            place=vname,
+        )
 
 
 def _base_faces(solid, roles):

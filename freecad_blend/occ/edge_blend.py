@@ -66,9 +66,20 @@ from freecad_blend.occ.geometry import EdgeCurve, FaceEvaluator, arr, vec
 
 log = logging.getLogger(__name__)
 
-__all__ = ["BlendEnd", "EdgeBlend", "EndCut", "build_edge_blend", "element_name"]
+__all__ = [
+    "BlendEnd",
+    "EdgeBlend",
+    "EndCut",
+    "TangentJoint",
+    "build_edge_blend",
+    "element_name",
+    "tangent_joint",
+    "tangent_pairs",
+]
 
 TANGENT_FACES_DEG = 0.5  # below this crease angle the faces count as tangent: nothing to blend
+CHAIN_ANGLE_DEG = 1.0  # blended edges whose tangents at a shared vertex differ by less: a chain
+JOINT_FACE_DEG = 0.01  # base faces whose normals at a tangent joint differ by less are G1 there
 MAX_SECTIONS = 400
 MAX_ROUNDS = 8
 
@@ -128,6 +139,9 @@ class EdgeBlend:
     sections: list[BallSection]
     ends: list[BlendEnd] = field(default_factory=list)
     cuts: list[EndCut] = field(default_factory=list)
+    # ends at tangent joints: (vertex name, unblended edge name, (3,) point where it is cut)
+    joint_cuts: list = field(default_factory=list)
+    joint_sections: dict = field(default_factory=dict)  # vertex name -> the end BallSection
     info: dict = field(default_factory=dict)
 
     @property
@@ -415,14 +429,19 @@ def build_edge_blend(
     tolerance: float = 1e-4,
     setbacks: dict | None = None,
     angle_tolerance_deg: float = 0.01,
+    joints: dict | None = None,
 ) -> EdgeBlend:
     """Build the rolling-ball blend of ``edge_name`` of ``shape``.
 
     setbacks: {vertex name: setback mm} for the ends that stop at a setback (the vertex blender's
-    ends); the other ends of an open edge meet their end face. Raises BlendError naming the edge
-    and the reason.
+    ends); the other ends of an open edge meet their end face.
+    joints: {vertex name: TangentJoint} for the ends where the blend continues into the blend of
+    the next edge of a tangent chain (:func:`tangent_joint`): the blend stops exactly at the
+    vertex's cross-section plane (normal to the common tangent), with no setback, where both
+    blends share the same ball. Raises BlendError naming the edge and the reason.
     """
     setbacks = setbacks or {}
+    joints = joints or {}
     index = int(edge_name[4:]) - 1
     edge = shape.Edges[index]
     face_a, face_b = _faces_of_edge(shape, edge, edge_name)
@@ -463,6 +482,9 @@ def build_edge_blend(
             verts.append(min(edge.Vertexes, key=lambda vx, p=p_end: (vx.Point - p).Length))
         for k, vx in enumerate(verts):
             vname = element_name(shape, vx, "Vertex")
+            if vname in joints:
+                end_info[k] = ("joint", vname, joints[vname])
+                continue
             if vname in setbacks:
                 end_info[k] = ("setback", vname, float(setbacks[vname]))
                 continue
@@ -724,6 +746,15 @@ def build_edge_blend(
                             beyond_b=names[i + 2],
                         )
                     )
+            elif kind == "joint":
+                joint = end_info[k][2]
+                vname = end_info[k][1]
+                blend.joint_sections[vname] = sec
+                for ename, faces in joint.smooth_edges:
+                    if name_a in faces:
+                        blend.joint_cuts.append((vname, ename, sec.contact_a))
+                    elif name_b in faces:
+                        blend.joint_cuts.append((vname, ename, sec.contact_b))
             else:
                 nurbs = nurbs or blend.nurbs
                 blend.ends.append(
@@ -742,6 +773,140 @@ def build_edge_blend(
                 )
     log.info("%s: %s", edge_name, blend.info)
     return blend
+
+
+# ---------------------------------------------------------------------------------------------
+# tangent chains
+
+
+@dataclass
+class TangentJoint:
+    """A vertex where two blended edges continue each other tangentially and the base faces on
+    each side are tangent-continuous (G1) across it: the two blends share their cross-section
+    there, so each ends exactly at the vertex's normal plane and they meet G1 without a corner.
+
+    pairs: ((face of edges[0], face of edges[1]), ...) the faces on each side, paired (the same
+        face twice where one face carries both edges). angles: normal angle (deg) across each
+        pair at the vertex. smooth_edges: [(edge name, (face, face))] the unblended edges at the
+        vertex (the smooth edges between the paired faces): each is cut where the contact curve
+        on its faces crosses it.
+    """
+
+    vertex: str
+    edges: tuple
+    pairs: tuple
+    angles: tuple
+    smooth_edges: list
+
+
+def _unit_tangent_away(edge, vertex) -> np.ndarray:
+    """Unit tangent of ``edge`` at its end ``vertex``, pointing away from the vertex."""
+    p = vertex.Point
+    first = (edge.valueAt(edge.FirstParameter) - p).Length
+    last = (edge.valueAt(edge.LastParameter) - p).Length
+    t = edge.FirstParameter if first <= last else edge.LastParameter
+    d = arr(edge.tangentAt(t))
+    d /= max(float(np.linalg.norm(d)), 1e-300)
+    return d if first <= last else -d
+
+
+def tangent_pairs(shape, names, angle_deg: float = CHAIN_ANGLE_DEG) -> dict:
+    """{vertex name: [(edge, edge), ...]} for the vertices where two of the open edges ``names``
+    continue each other (tangents within ``angle_deg``)."""
+    at_vertex = {}
+    for n in names:
+        e = shape.Edges[int(n[4:]) - 1]
+        if e.isClosed():
+            continue
+        for vx in e.Vertexes:
+            vname = element_name(shape, vx, "Vertex")
+            at_vertex.setdefault(vname, (vx, []))[1].append(n)
+    out = {}
+    for vname, (vx, es) in at_vertex.items():
+        for i in range(len(es)):
+            for j in range(i + 1, len(es)):
+                ta = _unit_tangent_away(shape.Edges[int(es[i][4:]) - 1], vx)
+                tb = _unit_tangent_away(shape.Edges[int(es[j][4:]) - 1], vx)
+                angle = math.degrees(math.acos(max(-1.0, min(1.0, float(-ta @ tb)))))
+                if angle < angle_deg:
+                    out.setdefault(vname, []).append((es[i], es[j]))
+    return out
+
+
+def _normal_at(face, point) -> np.ndarray:
+    u, v = face.Surface.parameter(point)
+    return arr(face.normalAt(u, v))
+
+
+def tangent_joint(shape, vname: str, edge1: str, edge2: str, blended=()) -> TangentJoint:
+    """Check that the blends of ``edge1`` and ``edge2`` (tangent at ``vname``) can run through
+    the vertex as one chain, and return the joint; raise BlendError naming the vertex if not.
+
+    Needs: the faces of the two edges pair up across the vertex (the same face, or two faces
+    whose normals at the vertex differ by less than JOINT_FACE_DEG); every other edge at the
+    vertex unblended and between the two faces of a pair (a smooth edge); ``blended`` names the
+    blended edges (another blended edge at the vertex is refused).
+    """
+    vx = shape.Vertexes[int(vname[6:]) - 1]
+    e1 = shape.Edges[int(edge1[4:]) - 1]
+    e2 = shape.Edges[int(edge2[4:]) - 1]
+    f1 = _faces_of_edge(shape, e1, edge1)
+    f2 = _faces_of_edge(shape, e2, edge2)
+    n1 = [_normal_at(f, vx.Point) for f in f1]
+    n2 = [_normal_at(f, vx.Point) for f in f2]
+
+    def angle(a, b):
+        return math.degrees(math.acos(max(-1.0, min(1.0, float(a @ b)))))
+
+    best = None
+    for order in ((0, 1), (1, 0)):
+        angles = []
+        for i, j in zip((0, 1), order, strict=True):
+            angles.append(0.0 if f1[i].isSame(f2[j]) else angle(n1[i], n2[j]))
+        if best is None or max(angles) < max(best[1]):
+            best = (order, angles)
+    order, angles = best
+    names1 = [element_name(shape, f, "Face") for f in f1]
+    names2 = [element_name(shape, f2[j], "Face") for j in order]
+    lead = f"{vname}: the blends of {edge1} and {edge2} continue each other tangentially there"
+    for i in (0, 1):
+        if angles[i] > JOINT_FACE_DEG:
+            raise BlendError(
+                f"{lead}, but {names1[i]} and {names2[i]} are not tangent across it (their "
+                f"normals differ by {angles[i]:.3g} deg); a chain is blended through a vertex "
+                "only where the faces on each side continue each other smoothly (blend the "
+                "edges in separate features, or leave one of them sharp)",
+                place=vname,
+            )
+    pairs = tuple((names1[i], names2[i]) for i in (0, 1))
+    smooth = []
+    for i, e in enumerate(shape.Edges):
+        ename = f"Edge{i + 1}"
+        if ename in (edge1, edge2) or not any(v.isSame(vx) for v in e.Vertexes):
+            continue
+        if ename in blended:
+            raise BlendError(
+                f"{lead}, and the blended edge {ename} meets them there; a tangent chain and "
+                "another blended edge at one vertex are not supported",
+                place=vname,
+            )
+        faces = {element_name(shape, f, "Face") for f in _unique_faces(shape, e)}
+        pair = next((p for p in pairs if faces == set(p) and p[0] != p[1]), None)
+        if pair is None:
+            raise BlendError(
+                f"{lead}, but {ename} ({', '.join(sorted(faces))}) also meets there; a tangent "
+                "joint needs the vertex to hold only the two edges and the smooth edges between "
+                "their faces",
+                place=vname,
+            )
+        smooth.append((ename, pair))
+    return TangentJoint(
+        vertex=vname,
+        edges=(edge1, edge2),
+        pairs=pairs,
+        angles=tuple(angles),
+        smooth_edges=smooth,
+    )
 
 
 # ---------------------------------------------------------------------------------------------
