@@ -23,6 +23,7 @@ from freecad_blend.occ.assemble import AssemblyInput, assemble
 from freecad_blend.occ.edge_blend import (
     EdgeBlend,
     build_edge_blend,
+    chain_continuations,
     element_name,
     tangent_joint,
     tangent_pairs,
@@ -145,6 +146,10 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         raises BlendError.
     tolerance: mm, the fit tolerance of the blend surfaces.
     options: ``check`` (default True) runs the continuity checker on the result;
+        ``propagate`` (default True): like Part Fillet, an edge given with a constant radius
+        takes along the sharp edges that continue it tangentially (a tangent chain: a slot's
+        rim, a filleted outline), each blend ending at the tangent vertex's normal plane
+        (:func:`freecad_blend.occ.edge_blend.tangent_joint`); their info has "propagated_from";
         ``virtual_vertex=True`` blends straight edges that end on one small face (a truncated
         corner, their faces share no vertex) round the virtual vertex where their lines meet,
         consuming that face (:func:`freecad_blend.occ.vertex_blend.blend_virtual_vertex`).
@@ -167,6 +172,29 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         raise BlendError("the shape to blend is not a solid")
     names = _edge_names(shape, edges)
     laws = {n: _radius_law(radius, n) for n in names}
+    # tangent chains: like Part Fillet, a blend runs on along the sharp edges that continue a
+    # given edge tangentially, with that edge's (constant) radius
+    propagated = {}
+    if options.pop("propagate", True):
+        constant = [n for n in names if laws[n].is_constant]
+        propagated = chain_continuations(shape, constant)
+        for m, src in propagated.items():
+            while src in propagated:
+                src = propagated[src]
+            propagated[m] = src
+            laws[m] = laws[src]
+        names = names + sorted(propagated, key=lambda m: int(m[4:]))
+    for m, src in chain_continuations(shape, names).items():
+        # a blend cannot end where its edge runs on tangentially into a sharp edge left out
+        e, other = shape.Edges[int(src[4:]) - 1], shape.Edges[int(m[4:]) - 1]
+        vx = next(v for v in e.Vertexes if any(v.isSame(w) for w in other.Vertexes))
+        vname = element_name(shape, vx, "Vertex")
+        raise BlendError(
+            f"{vname}: {src} continues tangentially into {m}, which is not blended; a blend "
+            "cannot end at a tangent vertex: blend the whole chain (give "
+            f"{m} too, or a constant radius with propagate=True)",
+            place=vname,
+        )
     # corners: vertices shared by two or more blended edges
     at_vertex = {}
     for n in names:
@@ -308,6 +336,8 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         from freecad_blend.occ.continuity import check_continuity
 
         continuity = check_continuity(solid)
+    for m, src in propagated.items():
+        blends[m].info["propagated_from"] = src
     report = BlendReport(
         continuity=continuity,
         blends={n: b.info for n, b in blends.items()},

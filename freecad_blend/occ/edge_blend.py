@@ -72,6 +72,7 @@ __all__ = [
     "EndCut",
     "TangentJoint",
     "build_edge_blend",
+    "chain_continuations",
     "element_name",
     "tangent_joint",
     "tangent_pairs",
@@ -831,6 +832,52 @@ def tangent_pairs(shape, names, angle_deg: float = CHAIN_ANGLE_DEG) -> dict:
                 if angle < angle_deg:
                     out.setdefault(vname, []).append((es[i], es[j]))
     return out
+
+
+def chain_continuations(shape, names, angle_deg: float = CHAIN_ANGLE_DEG) -> dict:
+    """{edge name: the edge of ``names`` it continues} for the sharp edges that continue the
+    edges ``names`` tangentially through a vertex, followed along the chain as Part Fillet does
+    (an edge is taken where it is the only edge at the vertex tangent to the one before)."""
+    names = list(names)
+    taken = set(names)
+    out = {}
+    todo = list(names)
+    while todo:
+        n = todo.pop()
+        e = shape.Edges[int(n[4:]) - 1]
+        if e.isClosed():
+            continue
+        for vx in e.Vertexes:
+            t = _unit_tangent_away(e, vx)
+            found = []
+            for i, other in enumerate(shape.Edges):
+                m = f"Edge{i + 1}"
+                if m == n or other.isClosed() or not any(v.isSame(vx) for v in other.Vertexes):
+                    continue
+                to = _unit_tangent_away(other, vx)
+                angle = math.degrees(math.acos(max(-1.0, min(1.0, float(-t @ to)))))
+                if angle < angle_deg:
+                    found.append(m)
+            if len(found) != 1 or found[0] in taken or not _is_sharp(shape, found[0]):
+                continue
+            taken.add(found[0])
+            out[found[0]] = n
+            todo.append(found[0])
+    return out
+
+
+def _is_sharp(shape, name) -> bool:
+    """True if the faces of edge ``name`` meet at a crease of TANGENT_FACES_DEG or more (at the
+    edge's middle); False for seams, free edges and smooth edges."""
+    edge = shape.Edges[int(name[4:]) - 1]
+    try:
+        faces = _faces_of_edge(shape, edge, name)
+    except BlendError:
+        return False
+    p = edge.valueAt(0.5 * (edge.FirstParameter + edge.LastParameter))
+    na, nb = (_normal_at(f, p) for f in faces)
+    crease = math.degrees(math.acos(max(-1.0, min(1.0, float(na @ nb)))))
+    return crease >= TANGENT_FACES_DEG
 
 
 def _normal_at(face, point) -> np.ndarray:

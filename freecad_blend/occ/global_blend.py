@@ -23,9 +23,12 @@
      radius of curvature: the contact curve would collapse; refused with the largest radius;
    - *setbacks on a short edge*: an edge whose two corner setbacks do not fit on it: the default
      setbacks are shortened (handled) down to the smallest practical setback, below it refused;
-   - *a corner where some edges are not blended*, or *a tangent joint* between two blended edges:
-     refused (the vertex blender needs every edge of the corner; a chain through a tangent vertex
-     needs one blend along the chain).
+   - *a corner where some edges are not blended*: refused (the vertex blender needs every edge
+     of the corner);
+   - *a tangent joint* between two blended edges: handled where the faces on each side are G1
+     across the vertex (the edge blender ends both blends at the vertex's normal plane on the
+     same ball: :func:`freecad_blend.occ.edge_blend.tangent_joint`), refused elsewhere (creased
+     faces, another blended edge or a sharp edge at the vertex).
 
 :func:`blend_all` executes a plan through ``blend_api.blend`` in one call, so that the edge blends
 stop at the corners' setbacks and the vertex blends are made there.
@@ -45,6 +48,7 @@ import Part
 
 from freecad_blend.errors import BlendError
 from freecad_blend.kernel.rolling_ball import RadiusLaw
+from freecad_blend.occ.edge_blend import tangent_joint
 
 log = logging.getLogger(__name__)
 
@@ -390,21 +394,47 @@ def plan(
     for n in names:
         groups.setdefault(root(n), []).append(n)
     chains = [tuple(g) for g in groups.values()]
+    joints = set()  # tangent joints the edge blender runs through (no corner there)
     for vn, pairs in sorted(tangent_joints.items(), key=lambda kv: _index(kv[0])):
         a, b = pairs[0]
+        others = len(at_vertex[vn]) - 2
+        if others:
+            interactions.append(
+                Interaction(
+                    "tangent_joint",
+                    vn,
+                    tuple(at_vertex[vn]),
+                    f"{vn}: the blends of {a} and {b} continue each other tangentially there, "
+                    f"and {others} more blended edges meet at it; a tangent chain and another "
+                    "blended edge at one vertex are not supported (leave one of them sharp, or "
+                    "blend it in a separate feature)",
+                    False,
+                )
+            )
+            continue
+        try:
+            joint = tangent_joint(shape, vn, a, b, blended=blended)
+        except BlendError as err:
+            interactions.append(Interaction("tangent_joint", vn, (a, b), str(err), False))
+            continue
+        joints.add(vn)
         interactions.append(
             Interaction(
                 "tangent_joint",
                 vn,
                 (a, b),
-                f"{vn}: the blends of {a} and {b} continue each other tangentially there; a blend "
-                "along a chain through a tangent vertex is not supported (blend the chain's edges "
-                "in separate features, or leave one of them sharp)",
-                False,
+                f"{vn}: the blends of {a} and {b} continue each other tangentially there",
+                True,
+                action="one chain: both blends end at the vertex's normal plane on the same ball"
+                + (
+                    ", " + ", ".join(e for e, _ in joint.smooth_edges) + " cut at the contacts"
+                    if joint.smooth_edges
+                    else ""
+                ),
             )
         )
 
-    corners = {vn: es for vn, es in at_vertex.items() if len(es) >= 2}
+    corners = {vn: es for vn, es in at_vertex.items() if len(es) >= 2 and vn not in joints}
     ends = {vn: es[0] for vn, es in at_vertex.items() if len(es) == 1}
 
     # corners: every edge of the vertex blended, and a vertex blender to make them
