@@ -837,7 +837,8 @@ def tangent_pairs(shape, names, angle_deg: float = CHAIN_ANGLE_DEG) -> dict:
 def chain_continuations(shape, names, angle_deg: float = CHAIN_ANGLE_DEG) -> dict:
     """{edge name: the edge of ``names`` it continues} for the sharp edges that continue the
     edges ``names`` tangentially through a vertex, followed along the chain as Part Fillet does
-    (an edge is taken where it is the only edge at the vertex tangent to the one before)."""
+    (an edge is taken where it is the only edge at the vertex tangent to the one before, and
+    the faces on each side are G1 across the vertex: :func:`tangent_joint`)."""
     names = list(names)
     taken = set(names)
     out = {}
@@ -859,6 +860,10 @@ def chain_continuations(shape, names, angle_deg: float = CHAIN_ANGLE_DEG) -> dic
                 if angle < angle_deg:
                     found.append(m)
             if len(found) != 1 or found[0] in taken or not _is_sharp(shape, found[0]):
+                continue
+            try:  # only through joints a chain can be blended through (G1 faces across)
+                tangent_joint(shape, element_name(shape, vx, "Vertex"), n, found[0])
+            except BlendError:
                 continue
             taken.add(found[0])
             out[found[0]] = n

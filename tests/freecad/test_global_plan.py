@@ -51,18 +51,21 @@ def test_all_skips_seams_and_smooth_edges():
 
 
 @pytest.mark.freecad
-def test_tangent_joint_is_refused_naming_the_vertex():
-    """The rims of a face next to an OCCT fillet run line-arc-line with tangent joints."""
+def test_tangent_joints_between_g1_faces_are_handled():
+    """The rims of a face next to an OCCT fillet run line-arc-line with tangent joints; the
+    faces on each side are G1 across them (the fillet is tangent to the box faces), so the
+    planner hands them to the edge blender (tests/freecad/test_edge_blend_chains.py builds
+    such chains) and cuts the fillet's smooth seam edges at the contacts."""
     box = Part.makeBox(10, 10, 10)
     filleted = box.makeFillet(2.0, [box.Edges[0]])
-    plan = global_blend.plan(filleted, "all", 0.5, strict=False)
+    plan = global_blend.plan(filleted, "all", 0.5)
     joints = [i for i in plan.interactions if i.kind == "tangent_joint"]
     assert len(joints) == 4  # two ends of the two arcs
-    assert all(i.place.startswith("Vertex") and not i.handled for i in joints)
+    assert all(i.place.startswith("Vertex") and i.handled for i in joints)
+    assert all("cut at the contacts" in i.action for i in joints)
+    assert not set(plan.corners) & {i.place for i in joints}
     chained = [c for c in plan.chains if len(c) > 1]
     assert len(chained) == 2 and all(len(c) == 3 for c in chained)
-    with pytest.raises(BlendError, match="continue each other tangentially"):
-        global_blend.plan(filleted, "all", 0.5)
 
 
 @pytest.mark.freecad
