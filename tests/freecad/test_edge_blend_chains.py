@@ -118,6 +118,71 @@ def test_filleted_block_top_outline():
     _check_chain(shape, top, 1.0, convex=True)
 
 
+def _in_middle(e):
+    return all(13.0 < v.Point.x < 27.0 and 9.0 < v.Point.y < 21.0 for v in e.Vertexes)
+
+
+@pytest.mark.freecad
+@pytest.mark.parametrize("z,convex", [(10.0, True), (4.0, False)], ids=["top_rim", "base_rim"])
+def test_rounded_end_boss(z, convex):
+    """A stadium boss on a plate: its top rim (convex) and its base rim (concave, a hole loop of
+    the plate's top face)."""
+    plate = Part.makeBox(40, 30, 4)
+    boss = Part.Face(_stadium(20, 15, 6, 4, 4)).extrude(V(0, 0, 6))
+    shape = plate.fuse(boss).removeSplitter()
+    rim = _edges_at_height(shape, z, _in_middle)
+    assert len(rim) == 4
+    _check_chain(shape, rim, 1.0, convex=convex)
+
+
+@pytest.mark.freecad
+def test_tapered_slot_rim():
+    """A slot whose walls lean out (a ruled loft: planes and cones): the smooth edges between
+    the walls are sloped lines in the joints' normal planes."""
+    lower = _stadium(20, 15, 6, 3.0, 3.0)
+    upper = _stadium(20, 15, 6, 4.0, 11.0)
+    shape = Part.makeBox(40, 30, 10).cut(Part.makeLoft([lower, upper], True, True))
+    shape = shape.removeSplitter()
+    assert sorted({type(f.Surface).__name__ for f in shape.Faces}) == ["Cone", "Plane"]
+    rim = _edges_at_height(shape, 10.0, _in_middle)
+    assert len(rim) == 4
+    _check_chain(shape, rim, 1.0, convex=True)
+
+
+@pytest.mark.freecad
+def test_open_chain_line_arc_line_with_box_ends():
+    """A block with one rounded vertical edge: its top line-arc-line (only the arc given) is an
+    open chain whose two ends meet the block's end faces (box-like ends)."""
+    box = Part.makeBox(30, 20, 10)
+    upright = next(
+        e
+        for e in box.Edges
+        if abs(e.tangentAt(e.FirstParameter).z) > 0.99
+        and e.Vertexes[0].Point.x > 1
+        and e.Vertexes[0].Point.y > 1
+    )
+    shape = box.makeFillet(4.0, [upright])
+    arc = [
+        f"Edge{i + 1}"
+        for i, e in enumerate(shape.Edges)
+        if isinstance(e.Curve, Part.Circle) and all(abs(v.Point.z - 10) < 1e-9 for v in e.Vertexes)
+    ]
+    assert len(arc) == 1
+    res = freecad_blend.blend(shape, arc, 2.0)
+    assert len(res.blends) == 3
+    ends = sorted(sorted(info["ends"]) for info in res.report.blends.values())
+    assert ends == [["cap", "joint"], ["cap", "joint"], ["joint", "joint"]]
+    solid = res.shape
+    assert solid.isValid()
+    solid.check(True)
+    rep = res.report.continuity
+    assert len(rep.smooth()) == 2 * 3 + 2 + 2  # contacts, joints, the fillet's two seams
+    assert rep.max_angle(kind="smooth") <= 0.01
+    assert max(e.max_gap for e in rep.edges) <= 1e-4
+    ref = shape.makeFillet(2.0, [shape.Edges[int(arc[0][4:]) - 1]])  # OCCT propagates too
+    assert solid.Volume - shape.Volume == pytest.approx(ref.Volume - shape.Volume, rel=1e-4)
+
+
 @pytest.mark.freecad
 def test_one_edge_takes_its_chain_along():
     """Like Part Fillet, one edge of a chain given with a constant radius blends the chain."""
@@ -194,3 +259,26 @@ def test_all_blends_through_tangent_joints():
     edges = _edges_at_height(shape, 10.0) + _edges_at_height(shape, 0.0)
     ref = shape.makeFillet(1.0, [shape.Edges[int(e[4:]) - 1] for e in edges])
     assert solid.Volume - shape.Volume == pytest.approx(ref.Volume - shape.Volume, rel=1e-4)
+
+
+@pytest.mark.freecad
+def test_all_on_an_already_blended_box():
+    """A box with one OCCT fillet, every sharp edge at 0.5 mm: the two line-arc-line rims of
+    the end faces are open chains whose ends go to setback corners with the other edges."""
+    box = Part.makeBox(10, 10, 10)
+    shape = box.makeFillet(2.0, [box.Edges[0]])
+    res = freecad_blend.blend(shape, "all", 0.5)
+    solid = res.shape
+    assert solid.isValid()
+    solid.check(True)
+    ends = [info["ends"] for info in res.report.blends.values()]
+    assert sum(e.count("joint") for e in ends) == 8  # 4 joints, two blends each
+    assert sum(e.count("setback") for e in ends) == 18  # 6 corners of 3 edges
+    blend_faces = {_face_index(solid, f) for f in res.faces["edge_blend"]}
+    rep = res.report.continuity
+    joints = [e for e in rep.edges if e.face_a in blend_faces and e.face_b in blend_faces]
+    assert len(joints) == 4
+    assert max(e.max_angle for e in joints) <= 0.01
+    assert max(e.max_gap for e in joints) <= 1e-4
+    assert rep.max_angle(kind="smooth") <= 0.05
+    assert rep.max_gap(kind="smooth") <= 1e-4
