@@ -377,8 +377,9 @@ def _check_joint_sections(vname, pair, tolerance):
     if gap > 0.2 * tolerance:
         raise BlendError(
             f"{vname}: the blends of {pair[0].edge} and {pair[1].edge} end on different balls "
-            f"there ({gap:.3g} mm apart); the faces on each side are tangent at the vertex but "
-            "their smooth edges do not lie in its normal plane",
+            f"there ({gap:.3g} mm apart); the chain cannot be handed over from one blend to "
+            "the other at one section (the faces on each side are not tangent along the "
+            "hand-over)",
             place=vname,
         )
 

@@ -437,9 +437,11 @@ def build_edge_blend(
     setbacks: {vertex name: setback mm} for the ends that stop at a setback (the vertex blender's
     ends); the other ends of an open edge meet their end face.
     joints: {vertex name: TangentJoint} for the ends where the blend continues into the blend of
-    the next edge of a tangent chain (:func:`tangent_joint`): the blend stops exactly at the
-    vertex's cross-section plane (normal to the common tangent), with no setback, where both
-    blends share the same ball. Raises BlendError naming the edge and the reason.
+    the next edge of a tangent chain (:func:`tangent_joint`): no setback; the blend ends on the
+    ball it shares with the next piece, exactly at the vertex's cross-section plane (normal to
+    the common tangent) where the smooth edges at the vertex lie in that plane, else where its
+    contact crosses them (:func:`_joint_position`). Raises BlendError naming the edge and the
+    reason.
     """
     setbacks = setbacks or {}
     joints = joints or {}
@@ -512,6 +514,10 @@ def build_edge_blend(
     for k in (0, 1):
         if end_info[k] is not None and end_info[k][0] == "trim":
             s_range[k] = _extension(solver, end_info[k][2], k, edge_name)
+        elif end_info[k] is not None and end_info[k][0] == "joint":
+            s_range[k] = _joint_position(
+                solver, shape, end_info[k][2], k, name_a, name_b, radius_law, edge_name
+            )
 
     def inside(sec):
         """True where the section lies before every trimmed end (on the base faces)."""
@@ -783,8 +789,9 @@ def build_edge_blend(
 @dataclass
 class TangentJoint:
     """A vertex where two blended edges continue each other tangentially and the base faces on
-    each side are tangent-continuous (G1) across it: the two blends share their cross-section
-    there, so each ends exactly at the vertex's normal plane and they meet G1 without a corner.
+    each side are tangent-continuous (G1) across it: the two blends share a cross-section there
+    (in the vertex's normal plane, or where the contacts cross the smooth edges between the
+    paired faces), so each ends on it and they meet G1 without a corner.
 
     pairs: ((face of edges[0], face of edges[1]), ...) the faces on each side, paired (the same
         face twice where one face carries both edges). angles: normal angle (deg) across each
@@ -883,6 +890,73 @@ def _is_sharp(shape, name) -> bool:
     na, nb = (_normal_at(f, p) for f in faces)
     crease = math.degrees(math.acos(max(-1.0, min(1.0, float(na @ nb)))))
     return crease >= TANGENT_FACES_DEG
+
+
+def _joint_position(solver, shape, joint, k, name_a, name_b, law, name) -> float:
+    """Position s near end k where this blend hands over to the next piece of its chain: where
+    its contact curve crosses the smooth edge between the paired faces at the joint (there the
+    ball touching one face touches the other at the same point, so both pieces share it). That
+    is s = k exactly where the smooth edge lies in the vertex's normal plane (an extruded slot or
+    outline); elsewhere (a variable-radius fillet's seam, leaning off the normal plane) the piece
+    ends a little before the vertex or runs on past it on its extended edge and faces. Every
+    smooth edge of the joint must be crossed at the same place."""
+    crossings = []
+    for ename, faces in joint.smooth_edges:
+        if name_a in faces:
+            key = "contact_a"
+        elif name_b in faces:
+            key = "contact_b"
+        else:
+            continue
+        curve = shape.Edges[int(ename[4:]) - 1].Curve
+
+        def side(s, key=key, curve=curve):
+            sec = solver.solve(s)
+            c = getattr(sec, key)
+            n = sec.normal_a if key == "contact_a" else sec.normal_b
+            t = float(curve.parameter(vec(c)))
+            q = arr(curve.value(t))
+            h = 1e-6 * max(1.0, abs(t))
+            et = arr(curve.value(t + h)) - arr(curve.value(t - h))
+            across = np.cross(n, et / np.linalg.norm(et))
+            return float((c - q) @ across)
+
+        f0 = side(float(k))
+        scale = 1e-9 * max(1.0, float(law(float(k))))
+        if abs(f0) <= scale:
+            crossings.append(float(k))
+            continue
+        step = 0.125 * float(law(float(k))) / solver.curve.length
+        found = None
+        for _ in range(6):
+            for s in (k - step if k == 1 else k + step, k + step if k == 1 else k - step):
+                if not -0.5 <= s <= 1.5 or (k == 0 and s >= 0.5) or (k == 1 and s <= 0.5):
+                    continue
+                fs = side(s)
+                if fs * f0 <= 0.0:
+                    found = _illinois(side, float(k), s, f0, fs, tol=1e-14)
+                    break
+            if found is not None:
+                break
+            step *= 2.0
+        if found is None:
+            raise BlendError(
+                f"{joint.vertex}: the contact of the {name} blend does not cross the smooth "
+                f"edge {ename} near the tangent joint; the chain cannot be handed over there",
+                place=joint.vertex,
+            )
+        crossings.append(found)
+    if not crossings:
+        return float(k)
+    if max(crossings) - min(crossings) > 1e-9:
+        edges = ", ".join(e for e, _ in joint.smooth_edges)
+        raise BlendError(
+            f"{joint.vertex}: the contacts of the {name} blend cross the smooth edges {edges} at "
+            "different places near the tangent joint; the chain cannot be handed over at one "
+            "section there",
+            place=joint.vertex,
+        )
+    return crossings[0]
 
 
 def _normal_at(face, point) -> np.ndarray:

@@ -184,6 +184,24 @@ def test_open_chain_line_arc_line_with_box_ends():
 
 
 @pytest.mark.freecad
+@pytest.mark.parametrize("radius", [0.5, 1.0])
+def test_outline_after_a_variable_radius_fillet(radius):
+    """The top outline of a block whose vertical edges carry OCCT variable-radius fillets
+    (2 -> 4 mm, B-spline faces): the smooth edges between the fillets and the sides lean off
+    the joints' normal planes, so each piece hands over where its contact crosses them: the
+    lines run on past their vertices, the fillets' top edges start after theirs."""
+    box = Part.makeBox(30, 20, 10)
+    upright = [e for e in box.Edges if abs(e.tangentAt(e.FirstParameter).z) > 0.99]
+    shape = box.makeFillet(2.0, 4.0, upright)
+    top = _edges_at_height(shape, 10.0)
+    assert len(top) == 8
+    res = _check_chain(shape, top, radius, convex=True)
+    outside = [b.positions[0] < -1e-6 and b.positions[-1] > 1 + 1e-6 for b in res.blends.values()]
+    inside = [b.positions[0] > 1e-6 and b.positions[-1] < 1 - 1e-6 for b in res.blends.values()]
+    assert sum(outside) == 4 and sum(inside) == 4
+
+
+@pytest.mark.freecad
 def test_one_edge_takes_its_chain_along():
     """Like Part Fillet, one edge of a chain given with a constant radius blends the chain."""
     shape = _slot_plate()
