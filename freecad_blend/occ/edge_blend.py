@@ -858,14 +858,13 @@ def chain_continuations(shape, names, angle_deg: float = CHAIN_ANGLE_DEG) -> dic
         for vx in e.Vertexes:
             t = _unit_tangent_away(e, vx)
             found = []
-            for i, other in enumerate(shape.Edges):
-                m = f"Edge{i + 1}"
-                if m == n or other.isClosed() or not any(v.isSame(vx) for v in other.Vertexes):
+            for other in _unique_edges(shape, vx):
+                if other.isSame(e) or other.isClosed():
                     continue
                 to = _unit_tangent_away(other, vx)
                 angle = math.degrees(math.acos(max(-1.0, min(1.0, float(-t @ to)))))
                 if angle < angle_deg:
-                    found.append(m)
+                    found.append(element_name(shape, other, "Edge"))
             if len(found) != 1 or found[0] in taken or not _is_sharp(shape, found[0]):
                 continue
             try:  # only through joints a chain can be blended through (G1 faces across)
@@ -875,6 +874,14 @@ def chain_continuations(shape, names, angle_deg: float = CHAIN_ANGLE_DEG) -> dic
             taken.add(found[0])
             out[found[0]] = n
             todo.append(found[0])
+    return out
+
+
+def _unique_edges(shape, vertex):
+    out = []
+    for e in shape.ancestorsOfType(vertex, Part.Edge):
+        if not any(e.isSame(g) for g in out):
+            out.append(e)
     return out
 
 
