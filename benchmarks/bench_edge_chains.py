@@ -39,6 +39,12 @@ def _tapered():
     return Part.makeBox(40, 30, 10).cut(Part.makeLoft([lower, upper], True, True)).removeSplitter()
 
 
+def _variable_fillets():
+    box = Part.makeBox(30, 20, 10)
+    upright = [e for e in box.Edges if abs(e.tangentAt(e.FirstParameter).z) > 0.99]
+    return box.makeFillet(2.0, 4.0, upright)
+
+
 def cases():
     slot = chains._slot_plate()
     block = chains._filleted_block()
@@ -54,6 +60,8 @@ def cases():
         tapered,
         chains._edges_at_height(tapered, 10.0, chains._in_middle),
     )
+    variable = _variable_fillets()
+    yield "outline after variable fillets", variable, chains._edges_at_height(variable, 10.0)
 
 
 def best(fn):
