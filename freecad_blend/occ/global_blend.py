@@ -26,9 +26,10 @@
    - *a corner where some edges are not blended*: refused (the vertex blender needs every edge
      of the corner);
    - *a tangent joint* between two blended edges: handled where the faces on each side are G1
-     across the vertex (the edge blender ends both blends at the vertex's normal plane on the
-     same ball: :func:`freecad_blend.occ.edge_blend.tangent_joint`), refused elsewhere (creased
-     faces, another blended edge or a sharp edge at the vertex).
+     across the vertex (the edge blender ends both blends on the same ball, in the vertex's
+     normal plane or where their contacts cross the smooth edges there:
+     :func:`freecad_blend.occ.edge_blend.tangent_joint`), refused elsewhere (creased faces,
+     another blended edge or a sharp edge at the vertex).
 
 :func:`blend_all` executes a plan through ``blend_api.blend`` in one call, so that the edge blends
 stop at the corners' setbacks and the vertex blends are made there.
@@ -425,7 +426,7 @@ def plan(
                 (a, b),
                 f"{vn}: the blends of {a} and {b} continue each other tangentially there",
                 True,
-                action="one chain: both blends end at the vertex's normal plane on the same ball"
+                action="one chain: both blends end on the same ball at the joint"
                 + (
                     ", " + ", ".join(e for e, _ in joint.smooth_edges) + " cut at the contacts"
                     if joint.smooth_edges
