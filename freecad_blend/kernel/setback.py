@@ -422,7 +422,7 @@ def _refined_corners(ends, faces, *, degree, **options) -> list[SetbackCorner]:
         if min(c.report["inner_angle"] for c in out) <= GOOD_ANGLE:
             break
         if k % 2 == 0:
-            gam = [np.array(corner.report["gamma"][f"D{i + 1}"]) for i in range(n)]
+            gam = _gammas_pinned_at_centre(corner, n)
             nxt = _build_corner_once(
                 ends, faces, degree=degree, d_initial=corner.network["d"], d_gamma=gam, **options
             )
@@ -432,6 +432,29 @@ def _refined_corners(ends, faces, *, degree, **options) -> list[SetbackCorner]:
             )
         corner = _scored(nxt, ends, faces, k + 1)
         out.append(corner)
+    return out
+
+
+def _gammas_pinned_at_centre(corner: SetbackCorner, n: int) -> list[np.ndarray]:
+    """The D seams' gamma coefficients of ``corner``, each with its value at C set to the one
+    the fixed ends of the next (gamma-fixed) pass allow.
+
+    That pass keeps the D curves' last two control points, so the seam equation at C (t = 1:
+    D_{i-1}'(1) + D_{i+1}'(1) = gamma_i(1) D_i'(1), all three tangents fixed) has no free term
+    left; the earlier solve's gamma_i(1) is a least-squares compromise where its equations were
+    incompatible (the lever's Vertex7: 0.9667 instead of 1), and would stay in the seam as a
+    residual (0.037 mm at C there, the centre-centre seam 0.0109 deg; pinned: 0.0025 deg). The
+    value at x_i is left alone: pinning it too (to 0) moved the misfit to the
+    transitional-centre seams (1.3 deg) on the same corner.
+    """
+    ds = corner.network["d"]
+    out = []
+    for i in range(n):
+        gam = np.array(corner.report["gamma"][f"D{i + 1}"], dtype=float)
+        tangent = ds[i][-1] - ds[i][-2]
+        others = (ds[i - 1][-2] - ds[i - 1][-1]) + (ds[(i + 1) % n][-2] - ds[(i + 1) % n][-1])
+        gam[-1] = float(others @ tangent) / float(tangent @ tangent)
+        out.append(gam)
     return out
 
 

@@ -138,24 +138,49 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         raises BlendError.
     tolerance: mm, the fit tolerance of the blend surfaces.
     options: ``check`` (default True) runs the continuity checker on the result;
-        ``virtual_vertex=True`` blends straight edges that end on one small face (a truncated
-        corner, their faces share no vertex) round the virtual vertex where their lines meet,
-        consuming that face (:func:`freecad_blend.occ.vertex_blend.blend_virtual_vertex`).
+        ``virtual_vertex``: None (default) finds corners without a vertex by itself: straight
+        blended edges that end on one small unblended face (a truncated corner: their faces share
+        no vertex) and whose lines meet in a point are blended round that virtual vertex, the face
+        consumed (:func:`freecad_blend.occ.vertex_blend.find_virtual_corners`,
+        :func:`~freecad_blend.occ.vertex_blend.blend_round_virtual`); the result's
+        ``report.vertices["virtual"]`` names the consumed face(s) and the virtual vertex. True
+        forces it where none is found (all the edges round one virtual vertex, or BlendError
+        naming the edges or the face and why not); False never looks for one.
     Raises BlendError naming the edge or vertex and the reason.
     """
-    if options.pop("virtual_vertex", False):
-        # the seed's corner without a vertex: edges ending on one small face that the corner
-        # consumes, blended round the point where their lines meet
-        from freecad_blend.occ.vertex_blend import blend_virtual_vertex
-
-        return blend_virtual_vertex(
-            shape, list(edges), radius, setback=setback, tolerance=tolerance, **options
-        )
-    start = time.perf_counter()
+    virtual = options.pop("virtual_vertex", None)
     if isinstance(edges, str) and edges == "all":  # whole solid: the global planner picks edges
         from freecad_blend.occ.global_blend import expand_all
 
         edges, setback = expand_all(shape, radius, setback=setback)
+    if virtual is not False:
+        # the seed's corner without a vertex: edges ending on one small face that the corner
+        # consumes, blended round the point where their lines meet
+        found = _virtual_corners(shape, edges, virtual)
+        if virtual and not found:
+            # forced: all the edges round one virtual vertex, or the reason why not
+            from freecad_blend.occ.vertex_blend import blend_virtual_vertex
+
+            return blend_virtual_vertex(
+                shape,
+                _edge_names(shape, edges),
+                radius,
+                setback=setback,
+                tolerance=tolerance,
+                **options,
+            )
+        if found:
+            from freecad_blend.occ.vertex_blend import blend_round_virtual
+
+            names = _edge_names(shape, edges)
+            log.info(
+                "corners without a vertex: %s",
+                ", ".join(f"{c.face} ({', '.join(c.edges)})" for c in found),
+            )
+            return blend_round_virtual(
+                shape, names, radius, found, setback=setback, tolerance=tolerance, **options
+            )
+    start = time.perf_counter()
     if shape is None or shape.isNull() or not shape.Solids:
         raise BlendError("the shape to blend is not a solid")
     names = _edge_names(shape, edges)
@@ -280,6 +305,16 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         seconds=time.perf_counter() - start,
     )
     return BlendResult(shape=solid, faces=roles, report=report, blends=blends)
+
+
+def _virtual_corners(shape, edges, virtual):
+    """Corners without a vertex among the blended ``edges`` (an empty list if ``shape`` is no
+    solid: the normal path says so)."""
+    if shape is None or shape.isNull() or not shape.Solids:
+        return []
+    from freecad_blend.occ.vertex_blend import find_virtual_corners
+
+    return find_virtual_corners(shape, _edge_names(shape, edges))
 
 
 def _base_faces(solid, roles):

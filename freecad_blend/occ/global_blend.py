@@ -99,6 +99,9 @@ class BlendPlan:
     ends: {vertex name: edge name} where one blended edge meets unblended neighbours.
     setbacks: {vertex name: mm} for every corner. excluded: {edge name: why it is not blended}.
     interactions: what was found, handled or refused. seconds: planning time.
+    virtual: corners without a vertex (``vertex_blend.VirtualCorner``: the small face consumed,
+    the blended edges ending on it, the point where their lines meet); the consumed face's own
+    edges are in ``excluded`` ("consumed by FaceN").
     """
 
     edges: list
@@ -111,6 +114,7 @@ class BlendPlan:
     excluded: dict
     interactions: list = field(default_factory=list)
     seconds: float = 0.0
+    virtual: list = field(default_factory=list)
 
     @property
     def refused(self) -> list:
@@ -133,7 +137,8 @@ class BlendPlan:
         """One line: edges, chains, corners, ends, interactions."""
         return (
             f"{len(self.edges)} edges in {len(self.chains)} chains, {len(self.corners)} corners, "
-            f"{len(self.ends)} open ends, {len(self.handled)} interactions handled, "
+            f"{len(self.ends)} open ends, {len(self.virtual)} corners without a vertex, "
+            f"{len(self.handled)} interactions handled, "
             f"{len(self.refused)} refused"
         )
 
@@ -330,7 +335,85 @@ def plan(
         corner) or {vertex name: mm}; a given setback is never changed.
     strict: raise BlendError on the first refused interaction (default); False returns the plan
         with its refusals listed in ``interactions``.
+
+    A small face whose blends are refused (its edges too short for their corners' setbacks, or
+    its contact bands meeting) is consumed instead where it can be: a planar face with straight
+    edges, all of them blended, each vertex the end of one more blended straight edge between
+    planar faces, and those edges' lines meeting near one point (``vertex_blend``'s
+    ``virtual_corner_at``). Its own edges are then left out and the edges ending on it meet in a
+    corner without a vertex (``plan.virtual``, an interaction ``consumed_face``, handled).
     """
+    start = time.perf_counter()
+    first = _plan(shape, edges, radius, setback, sharp_angle, chain_angle, ())
+    virtual = _faces_to_consume(shape, first)
+    if virtual:
+        consumed = {n: c.face for c in virtual for n in _own_edges(shape, c.face)}
+        kept = [n for n in first.edges if n not in consumed]
+        radius_kept = {n: first.radius[n] for n in kept}
+        result = _plan(shape, kept, radius_kept, setback, sharp_angle, chain_angle, virtual)
+        result.excluded = dict(first.excluded)
+        for n, face in consumed.items():
+            result.excluded[n] = f"consumed by {face}"
+        result.interactions = [
+            Interaction(
+                "consumed_face",
+                c.face,
+                c.edges,
+                f"{c.face} is consumed: {', '.join(c.edges)} meet round the virtual vertex "
+                f"({', '.join(f'{x:.4g}' for x in c.apex)}) where their lines meet, "
+                f"{c.reach:.3g} mm from the face's farthest vertex",
+                True,
+                action=f"corner without a vertex; {', '.join(_own_edges(shape, c.face))} "
+                "not blended",
+            )
+            for c in virtual
+        ] + result.interactions
+    else:
+        result = first
+    result.seconds = time.perf_counter() - start
+    log.info("global blend plan: %s (%.3f s)", result.summary(), result.seconds)
+    if strict:
+        result.raise_if_refused()
+    return result
+
+
+def _own_edges(shape, face_name) -> list[str]:
+    face = shape.Faces[int(face_name[4:]) - 1]
+    return [
+        f"Edge{i + 1}" for i, e in enumerate(shape.Edges) if any(e.isSame(g) for g in face.Edges)
+    ]
+
+
+def _faces_to_consume(shape, first) -> list:
+    """Small faces implicated in a refusal of ``first`` that can be corners without a vertex."""
+    vertex_module = _vertex_module()
+    if vertex_module is None or not hasattr(vertex_module, "virtual_corner_at"):
+        return []
+    blended = set(first.edges)
+    refused = first.refused
+    out = []
+    for j, face in enumerate(shape.Faces):
+        name = f"Face{j + 1}"
+        own = _own_edges(shape, name)
+        if not own or not set(own) <= blended or not isinstance(face.Surface, Part.Plane):
+            continue
+        own_vertices = {_vertex_name(shape, v) for v in face.Vertexes}
+        places = {name} | set(own) | own_vertices
+        if not any(i.place in places or set(i.edges) & set(own) for i in refused):
+            continue
+        corner, why = vertex_module.virtual_corner_at(shape, name, blended - set(own))
+        if corner is None:
+            log.debug("%s cannot be consumed: %s", name, why)
+            continue
+        if any(set(corner.edges) & set(c.edges) for c in out):
+            continue
+        out.append(corner)
+    return out
+
+
+def _plan(shape, edges, radius, setback, sharp_angle, chain_angle, virtual) -> BlendPlan:
+    """The plan of ``edges`` with the corners without a vertex ``virtual`` already decided (their
+    faces' own edges left out of ``edges``); refusals listed, not raised."""
     start = time.perf_counter()
     if shape is None or shape.isNull() or not shape.Solids:
         raise BlendError("the shape to blend is not a solid")
@@ -405,7 +488,11 @@ def plan(
         )
 
     corners = {vn: es for vn, es in at_vertex.items() if len(es) >= 2}
-    ends = {vn: es[0] for vn, es in at_vertex.items() if len(es) == 1}
+    at_virtual = set()  # vertices of consumed faces: the edge there runs on to a virtual vertex
+    for c in virtual:
+        face = shape.Faces[int(c.face[4:]) - 1]
+        at_virtual |= {_vertex_name(shape, v) for v in face.Vertexes}
+    ends = {vn: es[0] for vn, es in at_vertex.items() if len(es) == 1 and vn not in at_virtual}
 
     # corners: every edge of the vertex blended, and a vertex blender to make them
     vertex_module = _vertex_module() if corners else None
@@ -443,6 +530,7 @@ def plan(
             )
 
     # setbacks at the corners
+    corners_of_virtual: dict = {}
     setbacks, given = {}, set()
     minimum = {}
     factor_min = getattr(vertex_module, "MINIMUM_SETBACK_FACTOR", MINIMUM_SETBACK_FACTOR)
@@ -458,10 +546,26 @@ def plan(
             setbacks[vn] = SETBACK_FACTOR * max(laws[n].max_radius for n in es)
         else:
             setbacks[vn] = float(default(shape, vn, {n: laws[n] for n in es}))
-    interactions.extend(_short_edges(shape, names, corners, setbacks, given, minimum))
+    # a virtual corner takes its setback (the face's reach + 1.5 r from the virtual vertex) off
+    # each of its edges, measured from the face; it is fixed like a given setback
+    for c in virtual:
+        label = f"virtual {c.face}"
+        r_max = max(laws[n].max_radius for n in c.edges)
+        factor = getattr(vertex_module, "DEFAULT_SETBACK_FACTOR", SETBACK_FACTOR)
+        reach = c.reach + factor * r_max
+        for n in c.edges:
+            e = shape.Edges[_index(n)]
+            near = min(
+                float(np.linalg.norm(np.array(v.Point) - np.array(c.apex))) for v in e.Vertexes
+            )
+            corners_of_virtual.setdefault(n, []).append((label, reach - near))
+    interactions.extend(
+        _short_edges(shape, names, corners, setbacks, given, minimum, corners_of_virtual)
+    )
 
     interactions.extend(_round_edges(shape, names, laws, offsets, measured, owners))
-    interactions.extend(_face_widths(shape, names, offsets, owners, blended))
+    meeting = {frozenset((a, b)) for c in virtual for a in c.edges for b in c.edges if a != b}
+    interactions.extend(_face_widths(shape, names, offsets, owners, blended, meeting))
 
     result = BlendPlan(
         edges=sorted(names, key=_index),
@@ -474,20 +578,32 @@ def plan(
         excluded=excluded,
         interactions=interactions,
         seconds=time.perf_counter() - start,
+        virtual=list(virtual),
     )
-    log.info("global blend plan: %s (%.3f s)", result.summary(), result.seconds)
-    if strict:
-        result.raise_if_refused()
     return result
 
 
-def _short_edges(shape, names, corners, setbacks, given, minimum):
-    """Shorten default setbacks that do not fit on their edge; refuse where that is not enough."""
+def _short_edges(shape, names, corners, setbacks, given, minimum, virtual=None):
+    """Shorten default setbacks that do not fit on their edge; refuse where that is not enough.
+
+    virtual: {edge name: [(label, mm)]}: the length a corner without a vertex takes off the edge
+    (fixed, like a given setback).
+    """
     out = []
     corner_of = {}
     for vn, es in corners.items():
         for n in es:
             corner_of.setdefault(n, []).append(vn)
+    setbacks_all = setbacks
+    setbacks = dict(setbacks)
+    given = set(given)
+    minimum = dict(minimum)
+    for n, taken in (virtual or {}).items():
+        for label, mm in taken:
+            corner_of.setdefault(n, []).append(label)
+            setbacks[label] = mm
+            minimum[label] = mm
+            given.add(label)
     for n in sorted(names, key=_index):
         vs = corner_of.get(n, [])
         if not vs:
@@ -507,6 +623,7 @@ def _short_edges(shape, names, corners, setbacks, given, minimum):
             if all(new[v] >= minimum[v] for v in free):
                 for v, d in new.items():
                     setbacks[v] = d
+                    setbacks_all[v] = d
                 out.append(
                     Interaction(
                         "short_edge",
@@ -567,8 +684,9 @@ def _round_edges(shape, names, laws, offsets, measured, owners):
     return out
 
 
-def _face_widths(shape, names, offsets, owners, blended):
-    """Contact bands that meet on a face, or run off its far side."""
+def _face_widths(shape, names, offsets, owners, blended, meeting=frozenset()):
+    """Contact bands that meet on a face, or run off its far side. ``meeting``: pairs of edges
+    (frozensets) that meet at a corner without a vertex (the vertex blend's business)."""
     found = {}  # (face index, kind) -> (width - need, Interaction): the tightest place per face
     edges_of_face: dict[int, list[int]] = {}
     for ei, fis in owners.items():
@@ -592,6 +710,8 @@ def _face_widths(shape, names, offsets, owners, blended):
                 edge_b = shape.Edges[eb]
                 if any(va.isSame(vb) for va in edge_a.Vertexes for vb in edge_b.Vertexes):
                     continue  # a corner or an end: the vertex blend or the end handling
+                if frozenset((na, nb)) in meeting:
+                    continue  # they meet at a virtual vertex
                 need = offsets[na] + (offsets[nb] if both else 0.0)
                 if _bbox_gap(edge_a, edge_b) > need + MINIMUM_STRIP:
                     continue

@@ -35,6 +35,7 @@ from FreeCAD import Vector
 __all__ = [
     "PART_BUILDERS",
     "bracket",
+    "chamfered_block",
     "describe",
     "edges_where",
     "fem_mesh",
@@ -95,6 +96,22 @@ def lever() -> Part.Solid:
     hx, hy, hr = LEVER_HOLE
     hole = Part.makeCylinder(hr, LEVER_HEIGHT + 2, Vector(hx, hy, -1))
     return _one_solid(prism.cut(hole).removeSplitter(), "lever")
+
+
+def chamfered_block(size=(40.0, 30.0, 20.0), cut=3.0) -> Part.Solid:
+    """A block ``size`` (mm) with its corner at (x, y, z) = size cut off ``cut`` mm down each of
+    its three edges: a small triangular face where the three edges' lines meet at no vertex of
+    the part (a corner without a vertex for ``blend(shape, "all", r)``)."""
+    x, y, z = size
+    box = Part.makeBox(x, y, z)
+    pts = [Vector(x - cut, y, z), Vector(x, y - cut, z), Vector(x, y, z - cut), Vector(x, y, z)]
+    tri = ((0, 1, 2), (0, 1, 3), (1, 2, 3), (0, 2, 3))
+    tip = Part.Solid(
+        Part.Shell(
+            [Part.Face(Part.makePolygon([pts[a], pts[b], pts[c], pts[a]])) for a, b, c in tri]
+        )
+    )
+    return _one_solid(box.cut(tip).removeSplitter(), "chamfered block")
 
 
 def fixture_dir() -> str:

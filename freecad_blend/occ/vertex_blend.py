@@ -284,6 +284,35 @@ def blend_vertex(
     )
 
 
+# ---------------------------------------------------------------------------------------------
+# corners without a vertex
+
+#: the edges' lines meet "in a point" when the least-squares point is this close to every line
+#: (mm, plus ``LINE_MEET_SHARE`` of the consumed face's distance from it)
+LINE_MEET_TOLERANCE = 1e-6
+LINE_MEET_SHARE = 1e-3
+#: a face is small enough to be consumed when its vertices lie within this share of the shortest
+#: blended edge's length from the virtual vertex
+SMALL_FACE_SHARE = 0.5
+
+
+@dataclass(frozen=True)
+class VirtualCorner:
+    """Straight blended edges ending on one small face, whose lines meet near one point.
+
+    face : the consumed face's name. edges : the blended edges ending on it (names in the
+    shape). apex : (3,) the virtual vertex (least-squares meeting point of the edge lines, mm).
+    reach : largest distance of the face's vertices from the apex (mm). miss : largest distance
+    of the apex from an edge line (mm).
+    """
+
+    face: str
+    edges: tuple
+    apex: tuple
+    reach: float
+    miss: float
+
+
 def _line_meeting_point(edges) -> np.ndarray:
     """Least-squares point closest to the lines of straight ``edges`` (the virtual vertex)."""
     lhs = np.zeros((3, 3))
@@ -298,6 +327,140 @@ def _line_meeting_point(edges) -> np.ndarray:
     return np.linalg.solve(lhs, rhs)
 
 
+def _line_distance(edge, point) -> float:
+    a = np.array(edge.Vertexes[0].Point)
+    d = np.array(edge.Vertexes[-1].Point) - a
+    d /= np.linalg.norm(d)
+    r = point - a
+    return float(np.linalg.norm(r - (r @ d) * d))
+
+
+def _planar_faces_of(shape, edge) -> bool:
+    faces = [f for f in shape.Faces if any(edge.isSame(g) for g in f.Edges)]
+    return len(faces) == 2 and all(isinstance(f.Surface, Part.Plane) for f in faces)
+
+
+def virtual_corner_at(shape, face_name: str, names) -> tuple:
+    """(VirtualCorner or None, why not): whether the blended edges ``names`` that end on face
+    ``face_name`` make a corner without a vertex there.
+
+    The conditions (the seed's truncated corner, the case the construction handles): the face
+    is planar and none of its own edges is blended; each of its vertices is the end of exactly
+    one blended edge, which is straight between two planar faces (at least three of them); the
+    edges' lines meet in one point (within ``LINE_MEET_TOLERANCE`` + ``LINE_MEET_SHARE`` of the
+    face's distance from it) on the far side of the face; and the face is small: its vertices lie
+    within ``SMALL_FACE_SHARE`` of the shortest of those edges from that point.
+    """
+    face = shape.Faces[int(face_name[4:]) - 1]
+    blended = set(names)
+    if not isinstance(face.Surface, Part.Plane):
+        return None, f"{face_name} is not planar"
+    own = {
+        f"Edge{i + 1}" for i, e in enumerate(shape.Edges) if any(e.isSame(g) for g in face.Edges)
+    }
+    if own & blended:
+        return None, f"{face_name} has blended edges of its own: {', '.join(sorted(own & blended))}"
+    arriving = []
+    for vx in face.Vertexes:
+        here = [
+            n
+            for n in blended
+            if n not in own and any(vx.isSame(v) for v in shape.Edges[int(n[4:]) - 1].Vertexes)
+        ]
+        if len(here) != 1:
+            return None, f"{len(here)} blended edges end at a vertex of {face_name}"
+        arriving.append(here[0])
+    if len(arriving) < 3 or len(set(arriving)) != len(arriving):
+        return None, f"fewer than three blended edges end on {face_name}"
+    objs = [shape.Edges[int(n[4:]) - 1] for n in arriving]
+    if any(not isinstance(e.Curve, Part.Line) for e in objs):
+        return None, f"an edge ending on {face_name} is not straight"
+    if any(not _planar_faces_of(shape, e) for e in objs):
+        return None, f"an edge ending on {face_name} is not between two planar faces"
+    try:
+        apex = _line_meeting_point(objs)
+    except np.linalg.LinAlgError:
+        return None, f"the lines of the edges ending on {face_name} are parallel"
+    reach = max(float(np.linalg.norm(np.array(v.Point) - apex)) for v in face.Vertexes)
+    miss = max(_line_distance(e, apex) for e in objs)
+    if miss > LINE_MEET_TOLERANCE + LINE_MEET_SHARE * reach:
+        return None, (
+            f"the lines of {', '.join(arriving)} miss one another by {miss:.3g} mm near {face_name}"
+        )
+    if shape.isInside(FreeCAD.Vector(*apex), 1e-7, True):
+        return None, f"the lines of the edges ending on {face_name} meet inside the solid"
+    shortest = min(e.Length for e in objs)
+    if reach > SMALL_FACE_SHARE * shortest:
+        return None, (
+            f"{face_name} is not small: its vertices lie up to {reach:.3g} mm from the point "
+            f"where {', '.join(arriving)} meet, more than {SMALL_FACE_SHARE:g} of the shortest "
+            f"of them ({shortest:.3g} mm)"
+        )
+    return VirtualCorner(face_name, tuple(arriving), tuple(apex.tolist()), reach, miss), ""
+
+
+def find_virtual_corners(shape, names) -> list:
+    """Every face of ``shape`` on which blended edges ``names`` make a corner without a vertex
+    (:func:`virtual_corner_at`), in face order."""
+    blended = set(names)
+    touched = set()
+    for n in blended:
+        for v in shape.Edges[int(n[4:]) - 1].Vertexes:
+            for j, f in enumerate(shape.Faces):
+                if j not in touched and any(v.isSame(fv) for fv in f.Vertexes):
+                    touched.add(j)
+    out = []
+    for j in sorted(touched):
+        corner, _ = virtual_corner_at(shape, f"Face{j + 1}", names)
+        if corner is not None:
+            out.append(corner)
+    return out
+
+
+def _max_radius(radius, names) -> float:
+    from freecad_blend.kernel.rolling_ball import RadiusLaw
+
+    specs = [radius.get(n) for n in names] if isinstance(radius, dict) else [radius]
+    return max(float(law.max_radius) for law in (RadiusLaw(s) for s in specs if s is not None))
+
+
+def _extended(shape, corners):
+    """``shape`` with the corner over each consumed face filled back to its virtual vertex: the
+    pyramid over the face fused on (planar faces meet the virtual vertex exactly)."""
+    restored = shape
+    for c in corners:
+        cface = shape.Faces[int(c.face[4:]) - 1]
+        ring = [FreeCAD.Vector(*np.array(v.Point)) for v in cface.OuterWire.OrderedVertexes]
+        top = FreeCAD.Vector(*c.apex)
+        sides = [
+            Part.Face(Part.makePolygon([ring[k], ring[(k + 1) % len(ring)], top, ring[k]]))
+            for k in range(len(ring))
+        ]
+        filler = Part.Solid(Part.Shell(sides + [Part.Face(Part.makePolygon(ring + [ring[0]]))]))
+        restored = restored.fuse(filler)
+    restored = restored.removeSplitter()
+    if len(restored.Solids) != 1:
+        faces = ", ".join(c.face for c in corners)
+        raise BlendError(
+            f"{faces}: the base faces could not be extended to the virtual vertex", place=faces
+        )
+    return restored.Solids[0]
+
+
+def _same_edge(restored, edge) -> str:
+    """Name of the edge of ``restored`` that holds ``edge`` (the same kind of curve through its
+    midpoint and both ends: an edge extended to a virtual vertex holds its old segment)."""
+    points = [edge.valueAt(0.5 * (edge.FirstParameter + edge.LastParameter))]
+    points += [v.Point for v in edge.Vertexes]
+    hit = [
+        f"Edge{i + 1}"
+        for i, g in enumerate(restored.Edges)
+        if type(g.Curve) is type(edge.Curve)
+        and all(g.distToShape(Part.Vertex(p))[0] < 1e-7 for p in points)
+    ]
+    return hit[0] if len(hit) == 1 else ""
+
+
 def blend_virtual_vertex(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     """Blend straight edges whose faces meet no common vertex, round a virtual vertex.
 
@@ -309,8 +472,6 @@ def blend_virtual_vertex(shape, edges, radius, *, setback=None, tolerance=1e-4, 
     distance from the virtual vertex. Returns the ``blend_api`` result.
     Raises BlendError naming the face or the edges when the configuration does not fit.
     """
-    from freecad_blend.occ.blend_api import blend as blend_edges
-
     names = [e if isinstance(e, str) else None for e in edges]
     if any(n is None for n in names):
         raise BlendError('blend_virtual_vertex takes edge names ("Edge3")')
@@ -325,52 +486,136 @@ def blend_virtual_vertex(shape, edges, radius, *, setback=None, tolerance=1e-4, 
         if all(any(v.isSame(fv) for fv in f.Vertexes) for v in near) and not any(
             any(e.isSame(fe) for fe in f.Edges) for e in objs
         ):
-            consumed = (f"Face{j + 1}", f)
+            consumed = f"Face{j + 1}"
     if consumed is None:
         raise BlendError(
             f"{', '.join(names)}: the edges do not end on one common face; no virtual vertex"
         )
-    cname, cface = consumed
+    cface = shape.Faces[int(consumed[4:]) - 1]
     reach = max(float(np.linalg.norm(np.array(v.Point) - apex)) for v in cface.Vertexes)
-    r_max = max(
-        (max(r) if isinstance(r, tuple | list) else float(r))
-        for r in (radius.values() if isinstance(radius, dict) else [radius])
+    miss = max(_line_distance(e, apex) for e in objs)
+    corner = VirtualCorner(consumed, tuple(names), tuple(apex.tolist()), reach, miss)
+    if isinstance(setback, dict):
+        raise BlendError("blend_virtual_vertex takes one setback (mm) for the virtual vertex")
+    return blend_round_virtual(
+        shape,
+        names,
+        radius,
+        [corner],
+        setback=None if setback is None else {consumed: float(setback)},
+        tolerance=tolerance,
+        **options,
     )
-    if setback is None:
-        setback = reach + DEFAULT_SETBACK_FACTOR * r_max
-    if setback <= reach * 1.05:
-        raise BlendError(
-            f"{cname}: the setback {setback:.4g} mm from the virtual vertex does not clear the "
-            f"face it consumes ({reach:.4g} mm away); use at least {1.05 * reach + r_max:.4g} mm",
-            place=cname,
-            suggestion=1.05 * reach + r_max,
-        )
-    # extend the base faces to the virtual vertex: fill the truncated corner with the pyramid
-    # over the consumed face and fuse it back (planar faces meet the virtual vertex exactly)
-    ring = [FreeCAD.Vector(*np.array(v.Point)) for v in cface.OuterWire.OrderedVertexes]
-    top = FreeCAD.Vector(*apex)
-    sides = [
-        Part.Face(Part.makePolygon([ring[k], ring[(k + 1) % len(ring)], top, ring[k]]))
-        for k in range(len(ring))
-    ]
-    filler = Part.Solid(Part.Shell(sides + [Part.Face(Part.makePolygon(ring + [ring[0]]))]))
-    restored = shape.fuse(filler).removeSplitter()
-    if len(restored.Solids) != 1:
-        raise BlendError(f"{cname}: the base faces could not be extended to the virtual vertex")
-    restored = restored.Solids[0]
-    mapped = []
-    for e in objs:
-        mid = e.valueAt(0.5 * (e.FirstParameter + e.LastParameter))
+
+
+def blend_round_virtual(shape, names, radius, corners, *, setback=None, tolerance=1e-4, **options):
+    """Blend the edges ``names`` of ``shape``, some of them meeting at corners without a vertex.
+
+    corners : VirtualCorner list (from :func:`find_virtual_corners`), each consumed face's
+    blended edges among ``names``. The solid is extended over every consumed face to its virtual
+    vertex (:func:`_extended`), the edge names are carried over to the extended solid, and
+    ``blend_api.blend`` blends it, with the setback of each virtual corner measured from its
+    virtual vertex. The consumed faces disappear into the corners.
+
+    setback : None, a number (mm, every corner, the virtual ones included), or a mapping of
+    vertex names of ``shape`` (as for ``blend``), consumed face names ("Face7": the setback at its
+    virtual vertex) and "*". Where none is given, a virtual corner's setback is its face's
+    distance from the virtual vertex plus ``DEFAULT_SETBACK_FACTOR`` times the largest radius.
+    The result's ``report.vertices`` has the real corners under the vertex names of ``shape``,
+    the virtual ones under "Virtual1", ... and the list of consumed faces under "virtual".
+    Raises BlendError naming the consumed face when its setback does not clear it.
+    """
+    from freecad_blend.occ.blend_api import blend as blend_edges
+
+    restored = _extended(shape, corners)
+    mapped = {}
+    for n in names:
+        m = _same_edge(restored, shape.Edges[int(n[4:]) - 1])
+        if not m:
+            raise BlendError(f"{n}: the edge could not be found on the extended solid", place=n)
+        mapped[n] = m
+    # vertices: the virtual ones by their apex, the others by their point
+    virtual_names = {}
+    for k, c in enumerate(corners):
+        top = FreeCAD.Vector(*c.apex)
         hit = [
-            f"Edge{i + 1}"
-            for i, g in enumerate(restored.Edges)
-            if g.distToShape(Part.Vertex(mid))[0] < 1e-7 and isinstance(g.Curve, Part.Line)
+            f"Vertex{i + 1}"
+            for i, v in enumerate(restored.Vertexes)
+            if (v.Point - top).Length < 1e-6 + LINE_MEET_SHARE * c.reach
         ]
         if len(hit) != 1:
-            raise BlendError(f"{', '.join(names)}: the extended edges could not be matched")
-        mapped.append(hit[0])
+            raise BlendError(
+                f"{c.face}: the virtual vertex of {', '.join(c.edges)} is not a vertex of the "
+                "extended solid",
+                place=c.face,
+            )
+        virtual_names[hit[0]] = (f"Virtual{k + 1}", c)
+    back = {}  # vertex of the extended solid -> vertex of ``shape``
+    for i, v in enumerate(restored.Vertexes):
+        for j, w in enumerate(shape.Vertexes):
+            if (v.Point - w.Point).Length < 1e-7:
+                back[f"Vertex{i + 1}"] = f"Vertex{j + 1}"
+                break
+    fwd = {b: a for a, b in back.items()}
+    # setbacks in the extended solid's names; every virtual corner's checked against its face
+    given = setback if isinstance(setback, dict) else {}
+    sb: dict = {}
+    if setback is not None and not isinstance(setback, dict):
+        sb["*"] = float(setback)
+    for key, value in given.items():
+        vname, ename = key if isinstance(key, tuple) else (key, None)
+        if vname == "*":
+            sb["*"] = float(value)
+            continue
+        if str(vname).startswith("Face"):
+            continue
+        if vname not in fwd:
+            raise BlendError(f"{vname}: a setback is given there, but it is consumed", place=vname)
+        new = fwd[vname] if ename is None else (fwd[vname], mapped.get(ename, ename))
+        sb[new] = float(value)
+    for vname, (_, c) in virtual_names.items():
+        r_max = _max_radius(radius, c.edges)
+        d = given.get(c.face, sb.get("*")) if isinstance(setback, dict) else setback
+        d = c.reach + DEFAULT_SETBACK_FACTOR * r_max if d is None else float(d)
+        if d <= c.reach * 1.05:
+            raise BlendError(
+                f"{c.face}: the setback {d:.4g} mm from the virtual vertex does not clear the "
+                f"face it consumes ({c.reach:.4g} mm away); use at least "
+                f"{1.05 * c.reach + r_max:.4g} mm",
+                place=c.face,
+                suggestion=1.05 * c.reach + r_max,
+            )
+        sb[vname] = d
     if isinstance(radius, dict):
-        radius = {m: radius[n] for m, n in zip(mapped, names, strict=True)}
-    result = blend_edges(restored, mapped, radius, setback=setback, tolerance=tolerance, **options)
-    result.report.vertices["virtual"] = {"apex": apex.tolist(), "consumed_face": cname}
+        radius = {mapped[n]: radius[n] for n in names if n in radius}
+    result = blend_edges(
+        restored,
+        [mapped[n] for n in names],
+        radius,
+        setback=sb or None,
+        tolerance=tolerance,
+        virtual_vertex=False,
+        **options,
+    )
+    renamed = {}
+    for vname, rep in result.report.vertices.items():
+        if vname in virtual_names:
+            label, c = virtual_names[vname]
+            renamed[label] = rep
+        else:
+            renamed[back.get(vname, vname)] = rep
+    info = [
+        {
+            "apex": list(c.apex),
+            "consumed_face": c.face,
+            "edges": list(c.edges),
+            "vertex": label,
+            "reach": c.reach,
+            "miss": c.miss,
+            "setback": sb[vname],
+        }
+        for vname, (label, c) in virtual_names.items()
+    ]
+    renamed["virtual"] = dict(info[0], corners=info)
+    result.report.vertices = renamed
     return result

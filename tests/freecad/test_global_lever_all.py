@@ -24,13 +24,6 @@ from freecad_blend.occ import parts  # noqa: E402
 pytestmark = pytest.mark.freecad
 
 RADIUS = 2.0
-#: with vertex_blend at 11f79ea (13:38) one centre-centre seam reaches 0.0109 deg (measured
-#: 13:45), above issue 5's 0.01 deg; strict, so that the fix shows as an unexpected pass
-CENTRE_SEAM_MISS = pytest.mark.xfail(
-    raises=AssertionError,
-    strict=True,
-    reason="a lever centre-centre seam is 0.0109 deg, issue 5 asks 0.01 (vertex_blend 11f79ea)",
-)
 
 _CACHE = {}
 
@@ -55,8 +48,9 @@ def test_lever_all_is_one_valid_solid_inside_the_part():
     assert len(result.faces["edge_blend"]) == 20
 
 
-@CENTRE_SEAM_MISS
 def test_lever_all_seams_meet_issue_5():
+    """Every smooth seam of the solid by role (the pointed end's corners were the hard ones:
+    0.0109 deg on Vertex7's centre-centre seam before the D seams' gamma was pinned at C)."""
     _, result = _lever_all()
     checks.assert_seams(result)
 
