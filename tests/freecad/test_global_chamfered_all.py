@@ -4,12 +4,14 @@ setbacks of corners at its vertices, so the planner consumes it, and the three b
 on it meet in a corner without a vertex where their lines meet (issue 5, item 4). One valid
 solid, every smooth seam at issue 5's figures, the STEP round trip (global_all_checks.py)."""
 
+import math
 import sys
 from pathlib import Path
 
 import pytest
 
 FreeCAD = pytest.importorskip("FreeCAD")
+import Part  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 import global_all_checks as checks  # noqa: E402
@@ -48,10 +50,21 @@ def test_the_plan_consumes_the_triangle():
 
 
 def test_chamfered_block_all_is_one_valid_solid_inside_the_part():
+    """Inside the part but for the blend faces' fitting error; the material taken is the
+    rolling-ball prisms of the twelve edges of the whole block (the consumed triangle's edges
+    are not blended) and the cut-off tip, plus what the setback corners take beyond the prisms'
+    overlap (measured: 344.7 mm^3 against 309.0 for the prisms, 8 corners)."""
     shape, result = _blended()
+    solid = result.shape
+    assert solid.isValid() and len(solid.Solids) == 1
+    solid.check(True)
     faces = [f for fs in result.faces.values() for f in fs]
-    checks.assert_solid(shape, result.shape, RADIUS, convex=True, faces=faces)
-    result.shape.check(True)
+    assert solid.cut(shape).Volume <= 1e-4 * sum(f.Area for f in faces)
+    prisms = checks.prism_volume(Part.makeBox(40, 30, 20), RADIUS)
+    assert prisms == pytest.approx(RADIUS**2 * (1 - math.pi / 4) * 360)
+    tip = 3.0**3 / 6.0  # the tetrahedron cut off the block
+    removed = tip - (solid.Volume - shape.Volume)
+    assert prisms <= removed <= 1.2 * prisms, (removed, prisms)
     assert len(result.faces["edge_blend"]) == 12
     assert len(result.faces["transitional"]) == 8 * 3 and len(result.faces["center"]) == 8 * 3
     assert all(abs(f.Area - TRIANGLE) > 1e-6 for f in result.shape.Faces)
