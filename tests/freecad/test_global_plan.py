@@ -180,3 +180,45 @@ def test_bracket_all_at_one_mm_is_planned():
     assert all(len(es) == 3 for es in plan.corners.values())
     assert all(d == pytest.approx(1.5) for d in plan.setbacks.values())
     assert plan.offsets[circles[0]] == pytest.approx(math.tan(math.radians(45.0)))
+
+
+@pytest.mark.freecad
+def test_small_triangle_is_consumed_only_where_its_corners_are_refused():
+    """The chamfered block: at r 1 the triangle's corners fit (three real corners at its
+    vertices); at r 2 its 4.24 mm edges cannot take their setbacks, and it becomes a corner
+    without a vertex instead of a refusal."""
+    block = parts.chamfered_block()
+    at_one = global_blend.plan(block, "all", 1.0)
+    assert at_one.virtual == [] and len(at_one.edges) == 15 and len(at_one.corners) == 10
+    first = global_blend._plan(block, "all", 2.0, None, 10.0, 1.0, ())
+    assert {i.kind for i in first.refused} == {"short_edge"} and len(first.refused) == 3
+    plan = global_blend.plan(block, "all", 2.0)
+    assert plan.refused == [] and len(plan.virtual) == 1
+    corner = plan.virtual[0]
+    assert corner.reach == pytest.approx(3.0) and corner.miss < 1e-9
+    assert sorted(set(plan.excluded.values())) == [f"consumed by {corner.face}"]
+    assert set(plan.excluded) == {i.place for i in first.refused}  # the triangle's own edges
+    assert not set(plan.excluded) & set(plan.edges)
+    assert plan.ends == {} and len(plan.corners) == 7
+    (consumed,) = [i for i in plan.interactions if i.kind == "consumed_face"]
+    assert consumed.handled and consumed.place == corner.face
+    assert "meet round the virtual vertex (40, 30, 20)" in consumed.message
+
+
+@pytest.mark.freecad
+def test_small_face_that_cannot_be_consumed_is_still_refused():
+    """A box with one edge chamfered 1 mm: the 1.41 mm strip's four arriving edges do not meet in
+    a point, so the strip cannot be a corner without a vertex; the refusal names it."""
+    box = Part.makeBox(20, 20, 20)
+    shape = box.makeChamfer(1.0, [box.Edges[0]])
+    plan = global_blend.plan(shape, "all", 2.0, strict=False)
+    assert plan.virtual == []
+    strips = [
+        f"Face{j + 1}" for j, f in enumerate(shape.Faces) if f.Area == pytest.approx(20 * 2**0.5)
+    ]
+    assert len(strips) == 1
+    small = [i for i in plan.refused if i.kind == "small_face" and i.place == strips[0]]
+    assert len(small) == 1 and "is 1.41 mm wide between" in small[0].message
+    assert all(e in small[0].message for e in small[0].edges)
+    with pytest.raises(BlendError):
+        global_blend.plan(shape, "all", 2.0)
