@@ -156,7 +156,7 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     if virtual is not False:
         # the seed's corner without a vertex: edges ending on one small face that the corner
         # consumes, blended round the point where their lines meet
-        found = _virtual_corners(shape, edges, virtual)
+        found = _virtual_corners(shape, edges, radius)
         if virtual and not found:
             # forced: all the edges round one virtual vertex, or the reason why not
             from freecad_blend.occ.vertex_blend import blend_virtual_vertex
@@ -307,14 +307,14 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     return BlendResult(shape=solid, faces=roles, report=report, blends=blends)
 
 
-def _virtual_corners(shape, edges, virtual):
+def _virtual_corners(shape, edges, radius):
     """Corners without a vertex among the blended ``edges`` (an empty list if ``shape`` is no
     solid: the normal path says so)."""
     if shape is None or shape.isNull() or not shape.Solids:
         return []
     from freecad_blend.occ.vertex_blend import find_virtual_corners
 
-    return find_virtual_corners(shape, _edge_names(shape, edges))
+    return find_virtual_corners(shape, _edge_names(shape, edges), radius)
 
 
 def _base_faces(solid, roles):

@@ -401,7 +401,7 @@ def _faces_to_consume(shape, first) -> list:
         places = {name} | set(own) | own_vertices
         if not any(i.place in places or set(i.edges) & set(own) for i in refused):
             continue
-        corner, why = vertex_module.virtual_corner_at(shape, name, blended - set(own))
+        corner, why = vertex_module.virtual_corner_at(shape, name, blended - set(own), first.radius)
         if corner is None:
             log.debug("%s cannot be consumed: %s", name, why)
             continue

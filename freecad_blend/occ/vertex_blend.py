@@ -292,8 +292,10 @@ def blend_vertex(
 LINE_MEET_TOLERANCE = 1e-6
 LINE_MEET_SHARE = 1e-3
 #: a face is small enough to be consumed when its vertices lie within this share of the shortest
-#: blended edge's length from the virtual vertex
+#: blended edge's length from the virtual vertex, and (radius given) within this many times the
+#: largest radius: the corner then stays of the size of the blends around it
 SMALL_FACE_SHARE = 0.5
+SMALL_FACE_RADII = 3.0
 
 
 @dataclass(frozen=True)
@@ -340,16 +342,18 @@ def _planar_faces_of(shape, edge) -> bool:
     return len(faces) == 2 and all(isinstance(f.Surface, Part.Plane) for f in faces)
 
 
-def virtual_corner_at(shape, face_name: str, names) -> tuple:
+def virtual_corner_at(shape, face_name: str, names, radius=None) -> tuple:
     """(VirtualCorner or None, why not): whether the blended edges ``names`` that end on face
-    ``face_name`` make a corner without a vertex there.
+    ``face_name`` make a corner without a vertex there (``radius``: the blend's radius spec, a
+    number or {edge name: spec}, or None).
 
     The conditions (the seed's truncated corner, the case the construction handles): the face
     is planar and none of its own edges is blended; each of its vertices is the end of exactly
     one blended edge, which is straight between two planar faces (at least three of them); the
     edges' lines meet in one point (within ``LINE_MEET_TOLERANCE`` + ``LINE_MEET_SHARE`` of the
     face's distance from it) on the far side of the face; and the face is small: its vertices lie
-    within ``SMALL_FACE_SHARE`` of the shortest of those edges from that point.
+    within ``SMALL_FACE_SHARE`` of the shortest of those edges from that point (and within
+    ``SMALL_FACE_RADII`` times the largest radius of those edges, when ``radius`` is given).
     """
     face = shape.Faces[int(face_name[4:]) - 1]
     blended = set(names)
@@ -396,12 +400,20 @@ def virtual_corner_at(shape, face_name: str, names) -> tuple:
             f"where {', '.join(arriving)} meet, more than {SMALL_FACE_SHARE:g} of the shortest "
             f"of them ({shortest:.3g} mm)"
         )
+    if radius is not None:
+        r_max = _max_radius(radius, arriving)
+        if reach > SMALL_FACE_RADII * r_max:
+            return None, (
+                f"{face_name} is not small: its vertices lie up to {reach:.3g} mm from the point "
+                f"where {', '.join(arriving)} meet, more than {SMALL_FACE_RADII:g} times the "
+                f"largest radius ({r_max:.3g} mm)"
+            )
     return VirtualCorner(face_name, tuple(arriving), tuple(apex.tolist()), reach, miss), ""
 
 
-def find_virtual_corners(shape, names) -> list:
+def find_virtual_corners(shape, names, radius=None) -> list:
     """Every face of ``shape`` on which blended edges ``names`` make a corner without a vertex
-    (:func:`virtual_corner_at`), in face order."""
+    (:func:`virtual_corner_at`, ``radius`` as there), in face order."""
     blended = set(names)
     touched = set()
     for n in blended:
@@ -411,17 +423,23 @@ def find_virtual_corners(shape, names) -> list:
                     touched.add(j)
     out = []
     for j in sorted(touched):
-        corner, _ = virtual_corner_at(shape, f"Face{j + 1}", names)
+        corner, _ = virtual_corner_at(shape, f"Face{j + 1}", names, radius)
         if corner is not None:
             out.append(corner)
     return out
 
 
 def _max_radius(radius, names) -> float:
+    """Largest radius (mm) of the specs of ``names``; 0 where none is given or a spec is invalid
+    (``blend_api`` then refuses it, naming the edge)."""
     from freecad_blend.kernel.rolling_ball import RadiusLaw
 
     specs = [radius.get(n) for n in names] if isinstance(radius, dict) else [radius]
-    return max(float(law.max_radius) for law in (RadiusLaw(s) for s in specs if s is not None))
+    try:
+        laws = [RadiusLaw(s) for s in specs if s is not None]
+    except (ValueError, TypeError):
+        return 0.0
+    return max((float(law.max_radius) for law in laws), default=0.0)
 
 
 def _extended(shape, corners):

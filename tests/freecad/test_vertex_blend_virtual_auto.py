@@ -48,6 +48,10 @@ def test_blend_finds_the_truncated_corner_by_itself():
     assert corner.reach == pytest.approx(3.0) and corner.miss < 1e-9
     small = shape.Faces[int(corner.face[4:]) - 1]
     assert small.Area == pytest.approx(TRIANGLE)
+    # small against the blends too: the triangle reaches 3 mm, at most 3 radii
+    assert virtual_corner_at(shape, corner.face, names, radius)[0] == corner
+    none, why = virtual_corner_at(shape, corner.face, names, 0.9)
+    assert none is None and "3 times the largest radius (0.9 mm)" in why
     result = freecad_blend.blend(shape, names, radius)  # no option given
     solid = result.shape
     assert solid.isValid() and len(solid.Solids) == 1 and solid.Volume < shape.Volume
