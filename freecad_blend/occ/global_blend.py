@@ -26,6 +26,12 @@
    - *a corner where some edges are not blended*, or *a tangent joint* between two blended edges:
      refused (the vertex blender needs every edge of the corner; a chain through a tangent vertex
      needs one blend along the chain).
+   - *a small face consumed*: a face implicated in one of these refusals that can be a corner
+     without a vertex (planar, its straight edges all blended, one more blended straight edge
+     between planar faces ending at each of its vertices, those edges' lines meeting near one
+     point close to the face: ``vertex_blend.virtual_corner_at``) is consumed instead: its own
+     edges are left out, and the edges ending on it meet round the virtual vertex
+     (``plan.virtual``); the plan is made again without those edges.
 
 :func:`blend_all` executes a plan through ``blend_api.blend`` in one call, so that the edge blends
 stop at the corners' setbacks and the vertex blends are made there.
