@@ -98,20 +98,29 @@ def lever() -> Part.Solid:
     return _one_solid(prism.cut(hole).removeSplitter(), "lever")
 
 
-def chamfered_block(size=(40.0, 30.0, 20.0), cut=3.0) -> Part.Solid:
+def chamfered_block(size=(40.0, 30.0, 20.0), cut=3.0, opposite=False) -> Part.Solid:
     """A block ``size`` (mm) with its corner at (x, y, z) = size cut off ``cut`` mm down each of
-    its three edges: a small triangular face where the three edges' lines meet at no vertex of
-    the part (a corner without a vertex for ``blend(shape, "all", r)``)."""
+    its three edges (and, ``opposite``, the corner at the origin too): a small triangular face
+    where the three edges' lines meet at no vertex of the part (a corner without a vertex for
+    ``blend(shape, "all", r)``)."""
     x, y, z = size
-    box = Part.makeBox(x, y, z)
-    pts = [Vector(x - cut, y, z), Vector(x, y - cut, z), Vector(x, y, z - cut), Vector(x, y, z)]
-    tri = ((0, 1, 2), (0, 1, 3), (1, 2, 3), (0, 2, 3))
-    tip = Part.Solid(
-        Part.Shell(
-            [Part.Face(Part.makePolygon([pts[a], pts[b], pts[c], pts[a]])) for a, b, c in tri]
-        )
-    )
-    return _one_solid(box.cut(tip).removeSplitter(), "chamfered block")
+
+    def tip(corner, step):
+        cx, cy, cz = corner
+        pts = [
+            Vector(cx + step[0] * cut, cy, cz),
+            Vector(cx, cy + step[1] * cut, cz),
+            Vector(cx, cy, cz + step[2] * cut),
+            Vector(cx, cy, cz),
+        ]
+        tri = ((0, 1, 2), (0, 1, 3), (1, 2, 3), (0, 2, 3))
+        faces = [Part.Face(Part.makePolygon([pts[a], pts[b], pts[c], pts[a]])) for a, b, c in tri]
+        return Part.Solid(Part.Shell(faces))
+
+    tools = [tip((x, y, z), (-1, -1, -1))]
+    if opposite:
+        tools.append(tip((0.0, 0.0, 0.0), (1, 1, 1)))
+    return _one_solid(Part.makeBox(x, y, z).cut(tools).removeSplitter(), "chamfered block")
 
 
 def fixture_dir() -> str:

@@ -89,3 +89,22 @@ def test_chamfered_block_all_seams_meet_issue_5():
 def test_chamfered_block_all_survives_step_and_booleans(tmp_path):
     _, result = _blended()
     checks.assert_step_booleans_fem(result, tmp_path, max_size=5.0)
+
+
+def test_two_corners_without_a_vertex_in_one_blend():
+    """Both opposite corners cut: two triangles consumed, two virtual corners and six real ones
+    in one blend (measured: 346.8 mm^3 less, smooth seams 7.7e-7 deg / 1.2e-13 mm)."""
+    shape = parts.chamfered_block(opposite=True)
+    plan = global_blend.plan(shape, "all", RADIUS)
+    assert len(plan.virtual) == 2 and len(plan.corners) == 6 and len(plan.edges) == 12
+    apexes = sorted(tuple(round(x, 9) for x in c.apex) for c in plan.virtual)
+    assert apexes == [(0.0, 0.0, 0.0), (40.0, 30.0, 20.0)]
+    result = freecad_blend.blend(shape, "all", RADIUS)
+    solid = result.shape
+    assert solid.isValid() and len(solid.Solids) == 1 and solid.Volume < shape.Volume
+    corners = result.report.vertices["virtual"]["corners"]
+    assert sorted(c["consumed_face"] for c in corners) == sorted(c.face for c in plan.virtual)
+    assert {"Virtual1", "Virtual2"} <= set(result.report.vertices)
+    assert len(result.faces["transitional"]) == 8 * 3
+    assert all(abs(f.Area - TRIANGLE) > 1e-6 for f in solid.Faces)
+    checks.assert_seams(result)
