@@ -288,9 +288,11 @@ def blend_vertex(
 # corners without a vertex
 
 #: the edges' lines meet "in a point" when the least-squares point is this close to every line
-#: (mm, plus ``LINE_MEET_SHARE`` of the consumed face's distance from it)
+#: (mm, plus ``LINE_MEET_SHARE`` of the consumed face's distance from it): the faces are extended
+#: by a pyramid with its top at that point, whose sides must lie in the base faces' planes for the
+#: fused solid to keep one face per plane, so "nearly" is within a modelling tolerance
 LINE_MEET_TOLERANCE = 1e-6
-LINE_MEET_SHARE = 1e-3
+LINE_MEET_SHARE = 1e-6
 #: a face is small enough to be consumed when its vertices lie within this share of the shortest
 #: blended edge's length from the virtual vertex, and (radius given) within this many times the
 #: largest radius: the corner then stays of the size of the blends around it
@@ -348,12 +350,13 @@ def virtual_corner_at(shape, face_name: str, names, radius=None) -> tuple:
     number or {edge name: spec}, or None).
 
     The conditions (the seed's truncated corner, the case the construction handles): the face
-    is planar and none of its own edges is blended; each of its vertices is the end of exactly
-    one blended edge, which is straight between two planar faces (at least three of them); the
-    edges' lines meet in one point (within ``LINE_MEET_TOLERANCE`` + ``LINE_MEET_SHARE`` of the
-    face's distance from it) on the far side of the face; and the face is small: its vertices lie
-    within ``SMALL_FACE_SHARE`` of the shortest of those edges from that point (and within
-    ``SMALL_FACE_RADII`` times the largest radius of those edges, when ``radius`` is given).
+    is a planar polygon (straight edges, no hole) and none of its own edges is blended; each of
+    its vertices is the end of exactly one blended edge, which is straight between two planar
+    faces (at least three of them); the edges' lines meet in one point (within
+    ``LINE_MEET_TOLERANCE`` + ``LINE_MEET_SHARE`` of the face's distance from it) on the far
+    side of the face; and the face is small: its vertices lie within ``SMALL_FACE_SHARE`` of the
+    shortest of those edges from that point (and within ``SMALL_FACE_RADII`` times the largest
+    radius of those edges, when ``radius`` is given).
     """
     face = shape.Faces[int(face_name[4:]) - 1]
     blended = set(names)
@@ -364,6 +367,8 @@ def virtual_corner_at(shape, face_name: str, names, radius=None) -> tuple:
     }
     if own & blended:
         return None, f"{face_name} has blended edges of its own: {', '.join(sorted(own & blended))}"
+    if len(face.Wires) != 1 or any(not isinstance(e.Curve, Part.Line) for e in face.Edges):
+        return None, f"{face_name} is not a polygon (curved edges or a hole)"
     arriving = []
     for vx in face.Vertexes:
         here = [
