@@ -128,7 +128,8 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     """Blend ``edges`` of ``shape`` with rolling-ball blends and return a BlendResult.
 
     edges: edge names ("Edge3") or Part.Edge objects of ``shape``, or "all" (every sharp edge,
-        planned by :func:`freecad_blend.occ.global_blend.plan`).
+        planned by :func:`freecad_blend.occ.global_blend.plan`, which may leave out the edges of a
+        small face it consumes in a corner without a vertex).
     radius: a number, or a mapping edge name -> number, (r_start, r_end) or a list of
         (position 0..1, radius).
     setback: None, a number (mm, every corner), or a mapping whose keys are vertex names ("Vertex8":
