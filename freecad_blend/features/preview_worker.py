@@ -119,6 +119,8 @@ def main(stdin=None, stdout=None):
     stdout = stdout or sys.stdout
     # Import the blender before the first request, so that it is not paid by a corner preview.
     import freecad_blend.occ.blend_api  # noqa: F401
+    import freecad_blend.occ.global_blend  # noqa: F401
+    import freecad_blend.occ.vertex_blend  # noqa: F401
 
     stdout.write(TAG + json.dumps({"ready": True}) + "\n")
     stdout.flush()

@@ -3,9 +3,9 @@
 Why a process and not a thread: see :mod:`freecad_blend.features.preview_worker`. This side owns
 the child (a ``QProcess``, so its output arrives through the event loop), writes the base shape
 as a BREP for every request, and hands the triangles of the answer to the panel. At most one
-request is in flight: a newer one supersedes it by killing the child, which is restarted for the
-new request (``freecadcmd`` starts in a fraction of a second; an OCCT computation cannot be
-interrupted any other way). The child stays alive between requests.
+request is in flight: a newer one supersedes it by killing its child (an OCCT computation cannot
+be interrupted any other way); a standby child, started beforehand, takes the new request at
+once. The children stay alive between requests.
 """
 
 import json
@@ -40,34 +40,92 @@ def freecadcmd_path():
     return None
 
 
+class _Child:
+    """One ``freecadcmd`` worker: its QProcess, whether it said ready, its unread output."""
+
+    def __init__(self, program, on_line, on_exit):
+        self.ready = False
+        self.buffer = b""
+        self.process = QtCore.QProcess()
+        env = QtCore.QProcessEnvironment.systemEnvironment()
+        paths = [_ROOT] + [p for p in env.value("PYTHONPATH", "").split(os.pathsep) if p]
+        env.insert("PYTHONPATH", os.pathsep.join(paths))
+        self.process.setProcessEnvironment(env)
+        self.process.setProcessChannelMode(QtCore.QProcess.MergedChannels)
+        self.process.readyReadStandardOutput.connect(lambda: self._read(on_line))
+        self.process.finished.connect(lambda *_args: on_exit(self))
+        self.process.start(program, ["-c", WORKER_CODE])
+
+    def _read(self, on_line):
+        self.buffer += bytes(self.process.readAllStandardOutput())
+        *lines, self.buffer = self.buffer.split(b"\n")
+        for raw in lines:
+            line = raw.decode("utf-8", "replace")
+            if line.startswith(TAG):
+                on_line(self, json.loads(line[len(TAG) :]))
+
+    def send(self, request):
+        self.process.write(QtCore.QByteArray((json.dumps(request) + "\n").encode("utf-8")))
+
+    def kill(self):
+        self.process.kill()
+        self.process.waitForFinished(1000)
+
+    def close(self):
+        self.process.closeWriteChannel()
+        if not self.process.waitForFinished(2000):
+            self.kill()
+
+    @property
+    def pid(self):
+        return int(self.process.processId())
+
+
 class PreviewProcess:
     """Runs preview requests in a child process; ``on_answer(answer, mesh)`` gets each result.
 
     ``answer`` is the worker's dict (``faces``, ``seconds``, ``propagated`` or ``error``) plus
-    ``elapsed`` (seconds from :meth:`request` to the answer, start-up included); ``mesh`` is
-    ``(points, triangles)`` numpy arrays, or None with an error.
+    ``id`` (the request's serial) and ``elapsed`` (seconds from :meth:`request` to the answer);
+    ``mesh`` is ``(points, triangles)`` numpy arrays, or None with an error.
+
+    Two children are kept: the active one, and a standby already started, so that a request
+    superseding a running one (whose child is killed) does not wait for a start-up.
     """
 
     def __init__(self, on_answer):
         self.on_answer = on_answer
-        self.process = None
         self.folder = tempfile.mkdtemp(prefix="blend-preview-")
+        self.active = None  # the child that serves requests
+        self.standby = None  # a started child that takes over when the active one is killed
         self.serial = 0
-        self.pending = None  # the request waiting for the child to be ready
-        self.running = None  # the request the child is computing
+        self.pending = None  # the request waiting for the active child to be ready
+        self.running = None  # the request the active child is computing
         self.started_at = None
-        self.ready = False
-        self.buffer = b""
         self.killed = 0  # requests superseded or cancelled while running
-        self.starts = 0  # child processes started
+        self.starts = 0  # children started
+        self.program = freecadcmd_path()
 
     @property
     def busy(self):
         """True while a request is waiting for or being computed by the child."""
         return self.pending is not None or self.running is not None
 
+    @property
+    def process(self):
+        """The active child's QProcess (None before the first request)."""
+        return self.active.process if self.active is not None else None
+
     def elapsed(self):
         return time.perf_counter() - self.started_at if self.started_at is not None else 0.0
+
+    def warm_up(self, standby=True):
+        """Start the child (and the standby) now, so that a preview does not wait for them."""
+        if self.program is None:
+            return
+        if self.active is None:
+            self.active = self._spawn()
+        if standby and self.standby is None:
+            self.standby = self._spawn()
 
     def request(self, shape, edges, radius, *, setback, setbacks, tolerance, deflection):
         """Compute the preview of these arguments; a request still running is superseded."""
@@ -88,82 +146,59 @@ class PreviewProcess:
             "out": os.path.join(self.folder, f"preview-{self.serial}.npz"),
         }
         self.started_at = time.perf_counter()
-        if self.process is None:
-            self._start()
-        elif self.ready:
+        if self.program is None:
+            self._fail("freecadcmd was not found next to FreeCAD or on PATH")
+            return self.serial
+        self.warm_up()
+        if self.active.ready:
             self._send()
         return self.serial
 
     def cancel(self):
-        """Stop the running request (the child is killed); nothing is reported for it."""
+        """Stop the running request (its child is killed); nothing is reported for it."""
         if self.busy:
             self._kill()
         self.started_at = None
 
     def shutdown(self):
-        """Stop the child and remove the temporary files."""
-        self.cancel()
-        if self.process is not None:
-            self.process.closeWriteChannel()
-            if not self.process.waitForFinished(2000):
-                self.process.kill()
-                self.process.waitForFinished(1000)
-            self.process = None
+        """Stop the children and remove the temporary files."""
+        self.pending = self.running = None
+        self.started_at = None
+        for child in (self.active, self.standby):
+            if child is not None:
+                child.close()
+        self.active = self.standby = None
         shutil.rmtree(self.folder, ignore_errors=True)
 
-    # ---- the child ------------------------------------------------------------------------
+    # ---- the children ---------------------------------------------------------------------
 
-    def _start(self):
-        program = freecadcmd_path()
-        if program is None:
-            self._fail("freecadcmd was not found next to FreeCAD or on PATH")
-            return
-        process = QtCore.QProcess()
-        env = QtCore.QProcessEnvironment.systemEnvironment()
-        paths = [_ROOT] + [p for p in env.value("PYTHONPATH", "").split(os.pathsep) if p]
-        env.insert("PYTHONPATH", os.pathsep.join(paths))
-        process.setProcessEnvironment(env)
-        process.setProcessChannelMode(QtCore.QProcess.MergedChannels)
-        process.readyReadStandardOutput.connect(lambda: self._read(process))
-        process.finished.connect(lambda *_args: self._finished(process))
-        self.process = process
-        self.ready = False
-        self.buffer = b""
+    def _spawn(self):
         self.starts += 1
-        process.start(program, ["-c", WORKER_CODE])
+        return _Child(self.program, self._line, self._exited)
 
     def _kill(self):
-        """Drop the child with whatever it computes; the next request starts a new one."""
+        """Drop the active child with whatever it computes; the standby takes over."""
         self.killed += 1
-        process, self.process = self.process, None
         self.pending = self.running = None
-        if process is not None:
-            # Its signals still arrive: _read and _finished ignore a process that is not ours.
-            process.kill()
-            process.waitForFinished(1000)
+        child, self.active = self.active, self.standby
+        self.standby = None
+        if child is not None:
+            child.kill()
 
     def _send(self):
         request, self.pending = self.pending, None
         self.running = request
-        self.process.write(QtCore.QByteArray((json.dumps(request) + "\n").encode("utf-8")))
+        self.active.send(request)
 
-    def _read(self, process):
-        if process is not self.process:
+    def _line(self, child, message):
+        if message.get("ready"):
+            child.ready = True
+            if child is self.active and self.pending is not None:
+                self._send()
             return
-        self.buffer += bytes(process.readAllStandardOutput())
-        *lines, self.buffer = self.buffer.split(b"\n")
-        for raw in lines:
-            line = raw.decode("utf-8", "replace")
-            if not line.startswith(TAG):
-                continue
-            message = json.loads(line[len(TAG) :])
-            if message.get("ready"):
-                self.ready = True
-                if self.pending is not None:
-                    self._send()
-                continue
-            if self.running is None or message.get("id") != self.running["id"]:
-                continue
+        if child is not self.active or self.running is None:
+            return
+        if message.get("id") == self.running["id"]:
             self._answer(message)
 
     def _answer(self, message):
@@ -180,15 +215,17 @@ class PreviewProcess:
         os.remove(request["brep"])
         self.on_answer(message, mesh)
 
-    def _finished(self, process):
-        if process is not self.process:
+    def _exited(self, child):
+        if child is self.standby:
+            self.standby = None
             return
-        # The child died on its own (a crash inside OCCT): report it, restart on the next request.
-        self.process = None
-        output = self.buffer.decode("utf-8", "replace").strip().splitlines()
+        if child is not self.active:
+            return  # killed by us
+        # The active child died on its own (a crash inside OCCT): report it if it was working.
+        self.active = None
         if self.busy:
-            last = output[-1] if output else f"exit code {process.exitCode()}"
-            self.pending = self.running = None
+            output = child.buffer.decode("utf-8", "replace").strip().splitlines()
+            last = output[-1] if output else f"exit code {child.process.exitCode()}"
             self._fail(f"the preview process stopped ({last})")
 
     def _fail(self, reason):

@@ -75,6 +75,8 @@ class BlendTaskPanel:
         self.preview_process = PreviewProcess(self._preview_answer)
         self.form = self._build_form()
         self._load(obj, edges)
+        if self.base is not None and self.preview_check.isChecked():
+            self.preview_process.warm_up(standby=False)
         # While editing, the user picks edges on the base: show it and hide the blend.
         self._shown_base = False
         if obj is not None and base is not None and base.ViewObject is not None:
@@ -169,6 +171,9 @@ class BlendTaskPanel:
         self.setback_table.horizontalHeader().setStretchLastSection(True)
         self.setback_table.verticalHeader().setVisible(False)
         self.setback_table.setMaximumHeight(120)
+        corner = self.setback_table.findChild(QtGui.QAbstractButton)
+        if corner is not None:  # Qt's select-all button in the table's corner
+            corner.setToolTip(translate("Select every row"))
         self.setback_table.setToolTip(
             translate(
                 "Setbacks of single corners: the distance from the vertex where the edge blends "
@@ -495,6 +500,7 @@ class BlendTaskPanel:
             return
         points, triangles = mesh
         self.preview_result = {
+            "id": answer["id"],
             "faces": answer["faces"],
             "seconds": answer["seconds"],
             "elapsed": answer["elapsed"],
