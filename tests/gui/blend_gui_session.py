@@ -387,6 +387,14 @@ def check_preferences(results):
     params.SetString("RadiosityExecutable", "")
 
 
+def wait_for_preview(panel, timeout_ms=30_000):
+    """Run the event loop until the panel's preview process has answered (it runs in a child)."""
+    waited = 0
+    while panel.preview_busy and waited < timeout_ms:
+        wait(20)
+        waited += 20
+
+
 def check_preview(results, doc):
     """The task panel's live preview: debounced, only the chosen edges, removed on Cancel."""
     from freecad_blend.gui.task_blend import PREVIEW_DELAY_MS, BlendTaskPanel
@@ -400,7 +408,8 @@ def check_preview(results, doc):
     panel.radius.setValue(2.5)
     panel.radius.setValue(3.0)  # two quick changes: one recompute after the pause
     results["preview_before_delay"] = panel.preview_result
-    wait(PREVIEW_DELAY_MS + 700)
+    wait(PREVIEW_DELAY_MS + 100)
+    wait_for_preview(panel)
     results["preview_after_delay"] = panel.preview_result
     graph = Gui.ActiveDocument.ActiveView.getSceneGraph()
     results["preview_node_in_graph"] = (
@@ -409,14 +418,17 @@ def check_preview(results, doc):
     results["preview_label"] = panel.preview_label.text()
     Gui.Selection.addSelection(doc.Name, "Box", "Edge3")
     panel.add_selected()
-    wait(PREVIEW_DELAY_MS + 700)
+    wait(PREVIEW_DELAY_MS + 100)
+    wait_for_preview(panel)
     results["preview_two_edges"] = panel.preview_result
     panel.radius.setValue(50.0)
-    wait(PREVIEW_DELAY_MS + 700)
+    wait(PREVIEW_DELAY_MS + 100)
+    wait_for_preview(panel)
     results["preview_refused_label"] = panel.preview_label.text()
     results["preview_refused_node"] = panel.preview_node is not None
     panel.radius.setValue(2.0)
-    wait(PREVIEW_DELAY_MS + 700)
+    wait(PREVIEW_DELAY_MS + 100)
+    wait_for_preview(panel)
     node = panel.preview_node
     composite_screenshot("blend_preview")
     widgets = panel.form.findChildren(QtGui.QAbstractButton) + panel.form.findChildren(
