@@ -100,6 +100,7 @@ class BlendTaskPanel:
         edges_layout.addWidget(self.base_label)
         self.edge_list = QtGui.QListWidget()
         self.edge_list.setSelectionMode(QtGui.QAbstractItemView.ExtendedSelection)
+        self.edge_list.setMaximumHeight(160)
         self.edge_list.setToolTip(translate("Edges of the base object to blend"))
         edges_layout.addWidget(self.edge_list)
         buttons = QtGui.QHBoxLayout()
@@ -329,13 +330,10 @@ class BlendTaskPanel:
         self.schedule_preview()
 
     def _whole_solid_toggled(self, checked):
-        for widget in (
-            self.edge_list,
-            self.add_button,
-            self.remove_button,
-            self.variable,
-            self.radius_law,
-        ):
+        # The planner picks the edges: the list and its buttons give way to the rest of the panel.
+        for widget in (self.edge_list, self.add_button, self.remove_button):
+            widget.setVisible(not checked)
+        for widget in (self.variable, self.radius_law):
             widget.setEnabled(not checked)
         self.radius_end.setEnabled(not checked and self.variable.isChecked())
 

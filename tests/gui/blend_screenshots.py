@@ -21,7 +21,7 @@ import traceback
 import FreeCAD as App
 import FreeCADGui as Gui
 import Part
-from PySide import QtCore
+from PySide import QtCore, QtGui
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 IMAGES = os.path.join(ROOT, "docs", "images")
@@ -114,12 +114,73 @@ def shoot(name, shape, edges, radius, figures):
     App.closeDocument(doc.Name)
 
 
+def window_shot(path, width=960):
+    """The main window (grab) with the 3D view (saveImage) painted in, scaled to ``width``."""
+    mw = Gui.getMainWindow()
+    view = Gui.ActiveDocument.ActiveView
+    widget = view.graphicsView()
+    size = widget.size()
+    view_png = os.path.join(OUT, "view.png")
+    view.saveImage(view_png, size.width(), size.height(), "White")
+    window = mw.grab()
+    painter = QtGui.QPainter(window)
+    painter.drawImage(widget.mapTo(mw, QtCore.QPoint(0, 0)), QtGui.QImage(view_png))
+    painter.end()
+    window.scaledToWidth(width, QtCore.Qt.SmoothTransformation).save(path)
+    return os.path.getsize(path)
+
+
+def shoot_panel(figures):
+    """The task panel on the whole bracket: while the preview runs, and once it is shown."""
+    from freecad_blend.gui.task_blend import BlendTaskPanel
+    from freecad_blend.occ import parts
+
+    doc = App.newDocument("Shot_panel")
+    base = doc.addObject("Part::Feature", "Bracket")
+    base.Shape = parts.bracket()
+    doc.recompute()
+    mw = Gui.getMainWindow()
+    combo = mw.findChild(QtGui.QDockWidget, "Combo View")
+    if combo is not None:
+        mw.resizeDocks([combo], [420], QtCore.Qt.Horizontal)
+    report = mw.findChild(QtGui.QDockWidget, "Report view")
+    if report is not None:
+        report.hide()
+    view = Gui.ActiveDocument.ActiveView
+    view.viewIsometric()
+    view.fitAll()
+    panel = BlendTaskPanel(base=base)
+    Gui.Control.showDialog(panel)
+    panel.radius.setValue(1.0)
+    panel.whole_solid.setChecked(True)
+    view.fitAll()
+    end = time.perf_counter() + 10
+    while not panel.preview_busy and time.perf_counter() < end:
+        wait(50)
+    wait(2500)
+    busy = os.path.join(IMAGES, "blend_panel_busy.png")
+    busy_bytes = window_shot(busy)
+    end = time.perf_counter() + 120
+    while panel.preview_busy and time.perf_counter() < end:
+        wait(100)
+    wait(300)
+    done = os.path.join(IMAGES, "blend_panel_preview.png")
+    done_bytes = window_shot(done)
+    figures["panel"] = {
+        "preview": panel.preview_result,
+        "label": panel.preview_label.text(),
+        "png_bytes": [busy_bytes, done_bytes],
+    }
+    panel.reject()
+    App.closeDocument(doc.Name)
+
+
 def main():
     figures = {}
     try:
         os.makedirs(IMAGES, exist_ok=True)
         os.makedirs(OUT, exist_ok=True)
-        Gui.getMainWindow().resize(1280, 800)
+        Gui.getMainWindow().resize(1280, 900)
         Gui.activateWorkbench("BlendWorkbench")
         only = os.environ.get("BLEND_SHOTS_ONLY", "").split(",")
         for name, shape, edges, radius in cases():
@@ -129,6 +190,11 @@ def main():
                 shoot(name, shape, edges, radius, figures)
             except Exception:
                 figures[name] = {"error": traceback.format_exc()}
+        if only == [""] or "panel" in only:
+            try:
+                shoot_panel(figures)
+            except Exception:
+                figures["panel"] = {"error": traceback.format_exc()}
     finally:
         with open(os.path.join(OUT, "screenshots.json"), "w", encoding="utf-8") as f:
             json.dump(figures, f, indent=1, default=str)
