@@ -24,7 +24,8 @@ Request (one JSON object per line)::
 
 Answer (one line, prefixed with :data:`TAG` so that FreeCAD's own output is ignored)::
 
-    {"id": 3, "faces": 7, "triangles": 412, "seconds": 0.41, "propagated": {"Edge5": "Edge1"}}
+    {"id": 3, "faces": 7, "triangles": 412, "seconds": 0.41, "cpu_seconds": 0.38,
+     "propagated": {"Edge5": "Edge1"}}
     {"id": 3, "error": "Edge1: a 50 mm ball does not fit ..."}
 """
 
@@ -86,7 +87,7 @@ def serve_one(request):
     import numpy as np
     import Part
 
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     answer = {"id": request.get("id")}
     try:
         shape = Part.Shape()
@@ -104,6 +105,7 @@ def serve_one(request):
         faces=len(faces),
         triangles=int(len(triangles)),
         seconds=time.perf_counter() - start,
+        cpu_seconds=time.process_time() - cpu_start,
         propagated={
             name: info["propagated_from"]
             for name, info in result.report.blends.items()

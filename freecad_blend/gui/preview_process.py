@@ -23,7 +23,25 @@ from freecad_blend.features.preview_worker import TAG
 WORKER_CODE = "import freecad_blend.features.preview_worker as w; w.main()"
 _ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-__all__ = ["PreviewProcess", "freecadcmd_path"]
+__all__ = ["PreviewProcess", "freecadcmd_path", "shared"]
+
+_SHARED = None
+
+
+def shared(on_answer):
+    """The session's PreviewProcess, now answering to ``on_answer`` (the panel that opened last).
+
+    The children outlive a panel, so that the next panel's first preview does not wait for a
+    start-up; :meth:`PreviewProcess.release` stops what runs. They end with FreeCAD: their stdin
+    closes and the worker's loop ends.
+    """
+    global _SHARED
+    if _SHARED is None or _SHARED.closed:
+        _SHARED = PreviewProcess(on_answer)
+    else:
+        _SHARED.cancel()
+        _SHARED.on_answer = on_answer
+    return _SHARED
 
 
 def freecadcmd_path():
@@ -104,6 +122,7 @@ class PreviewProcess:
         self.killed = 0  # requests superseded or cancelled while running
         self.starts = 0  # children started
         self.program = freecadcmd_path()
+        self.closed = False
 
     @property
     def busy(self):
@@ -160,6 +179,15 @@ class PreviewProcess:
             self._kill()
         self.started_at = None
 
+    def release(self, on_answer):
+        """The panel answering to ``on_answer`` closes: stop its preview, keep the children."""
+        if self.on_answer != on_answer:
+            return  # a newer panel owns it now
+        self.cancel()
+        self.on_answer = _ignore
+        for name in os.listdir(self.folder):  # the files of superseded requests
+            os.remove(os.path.join(self.folder, name))
+
     def shutdown(self):
         """Stop the children and remove the temporary files."""
         self.pending = self.running = None
@@ -168,6 +196,7 @@ class PreviewProcess:
             if child is not None:
                 child.close()
         self.active = self.standby = None
+        self.closed = True
         shutil.rmtree(self.folder, ignore_errors=True)
 
     # ---- the children ---------------------------------------------------------------------
@@ -233,3 +262,7 @@ class PreviewProcess:
         elapsed = self.elapsed()
         self.started_at = None
         self.on_answer({"id": self.serial, "error": reason, "elapsed": elapsed}, None)
+
+
+def _ignore(answer, mesh):
+    """The answer handler while no panel is open."""

@@ -17,8 +17,8 @@ import FreeCADGui as Gui
 from PySide import QtCore, QtGui
 
 from freecad_blend.features.blend_feature import format_radius_law, parse_radius_law, parse_setbacks
+from freecad_blend.gui import preview_process
 from freecad_blend.gui.icons import icon
-from freecad_blend.gui.preview_process import PreviewProcess
 from freecad_blend.gui.recording import object_ref, run_in_transaction, verify_valid
 
 PREFERENCES = "User parameter:BaseApp/Preferences/Mod/Blend"
@@ -72,11 +72,11 @@ class BlendTaskPanel:
         self.preview_node = None
         self.preview_result = None
         self.preview_error = None
-        self.preview_process = PreviewProcess(self._preview_answer)
+        self.preview_process = preview_process.shared(self._preview_answer)
         self.form = self._build_form()
         self._load(obj, edges)
         if self.base is not None and self.preview_check.isChecked():
-            self.preview_process.warm_up(standby=False)
+            self.preview_process.warm_up()
         # While editing, the user picks edges on the base: show it and hide the blend.
         self._shown_base = False
         if obj is not None and base is not None and base.ViewObject is not None:
@@ -501,6 +501,7 @@ class BlendTaskPanel:
             "id": answer["id"],
             "faces": answer["faces"],
             "seconds": answer["seconds"],
+            "cpu_seconds": answer["cpu_seconds"],
             "elapsed": answer["elapsed"],
             "triangles": int(len(triangles)),
             "propagated": answer["propagated"],
@@ -647,7 +648,7 @@ class BlendTaskPanel:
     def _close(self):
         self.preview_timer.stop()
         self.elapsed_timer.stop()
-        self.preview_process.shutdown()
+        self.preview_process.release(self._preview_answer)
         self.clear_preview()
         if self.obj is not None and self.obj.ViewObject is not None:
             self.obj.ViewObject.show()

@@ -274,6 +274,7 @@ def check_corner_setback(results, doc):
     )
     results["corner_setback_preview"] = panel.preview_result
     # Three more corner previews on the warm child: the radius typed in.
+    starts = panel.preview_process.starts
     warm = []
     for radius in (2.2, 2.4, 2.0):
         serial = panel.preview_process.serial
@@ -286,7 +287,7 @@ def check_corner_setback(results, doc):
         )
         warm.append(panel.preview_result)
     results["corner_warm_previews"] = warm
-    results["corner_children_started"] = panel.preview_process.starts
+    results["corner_children_started"] = panel.preview_process.starts - starts
     results["corner_macro"] = panel.macro_lines()
     results["corner_returned"] = panel.accept()
     process_events()
@@ -295,8 +296,16 @@ def check_corner_setback(results, doc):
     results["corner_added"] = [o.Name for o in added]
     if added:
         blend = added[0]
+        # The same blends in the GUI process, timed in the same minute as the previews.
+        start, cpu = time.perf_counter(), time.process_time()
         ref = freecad_blend.blend(shape, edges, 2.0, setback={"Vertex1": 3.5}, check=False)
+        results["corner_in_process_s"] = [time.perf_counter() - start, time.process_time() - cpu]
+        start, cpu = time.perf_counter(), time.process_time()
         auto = freecad_blend.blend(shape, edges, 2.0, check=False)
+        results["corner_in_process_auto_s"] = [
+            time.perf_counter() - start,
+            time.process_time() - cpu,
+        ]
         results["corner_blend"] = {
             "valid": blend.isValid(),
             "status": blend.getStatusString(),
@@ -402,7 +411,7 @@ def check_tooltips_and_translation(results, doc):
         results["untranslated_texts"] = [t for t in texts if t and not t.startswith("[")]
         results["translated_texts"] = len(texts)
         panel.preview_timer.stop()
-        panel.preview_process.shutdown()
+        panel.preview_process.release(panel._preview_answer)
     finally:
         QtGui.QApplication.removeTranslator(marker)
 

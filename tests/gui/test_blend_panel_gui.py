@@ -141,7 +141,7 @@ def test_corner_setback_set_in_the_panel_reaches_the_feature(session):
     assert session["corner_setback_preview"]["faces"] == 9
     # Three more previews on the warm child; no child was started for them.
     assert [p["faces"] for p in session["corner_warm_previews"]] == [9, 9, 9]
-    assert session["corner_children_started"] == 2  # the active one and the standby
+    assert session["corner_children_started"] == 0
     assert any("setbacks={'Vertex1': 3.5}" in line for line in session["corner_macro"])
     assert session["corner_returned"] is True
     assert session["corner_undo_steps"] == 1
