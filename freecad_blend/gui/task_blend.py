@@ -490,6 +490,9 @@ class BlendTaskPanel:
 
     def _preview_answer(self, answer, mesh):
         """The preview process answered: show the faces, or say why there are none."""
+        import time
+
+        start = time.perf_counter()
         self._idle()
         self.clear_preview()
         if "error" in answer:
@@ -510,6 +513,8 @@ class BlendTaskPanel:
         view = _active_view()
         if view is not None and self.preview_node is not None:
             view.getSceneGraph().addChild(self.preview_node)
+        # The time the GUI spends on the answer: the only part of a preview that blocks it.
+        self.preview_result["show_seconds"] = time.perf_counter() - start
         self.preview_label.setText(
             translate("Preview:")
             + f" {answer['faces']} "
@@ -680,6 +685,7 @@ def _preview_node(points, triangles):
     """A Coin separator drawing the mesh (``(n, 3)`` points, ``(m, 3)`` triangles), or None."""
     if len(triangles) == 0:
         return None
+    import numpy as np
     from pivy import coin
 
     # An annotation is drawn after the scene over a fresh depth buffer: a convex blend lies
@@ -692,11 +698,10 @@ def _preview_node(points, triangles):
     coords = coin.SoCoordinate3()
     coords.point.setValues(0, len(points), points.tolist())
     faceset = coin.SoIndexedFaceSet()
-    indices = [-1] * (4 * len(triangles))
-    flat = triangles.tolist()
-    for k, (a, b, c) in enumerate(flat):
-        indices[4 * k : 4 * k + 3] = (a, b, c)
-    faceset.coordIndex.setValues(0, len(indices), indices)
+    # Each triangle as (a, b, c, -1), the -1 closing the face.
+    indices = np.hstack([triangles, -np.ones((len(triangles), 1), dtype=triangles.dtype)])
+    flat = indices.ravel().tolist()
+    faceset.coordIndex.setValues(0, len(flat), flat)
     hints = coin.SoShapeHints()
     hints.vertexOrdering = coin.SoShapeHints.COUNTERCLOCKWISE
     for node in (hints, material, coords, faceset):
