@@ -279,7 +279,9 @@ class BlendTaskPanel:
             self.whole_solid.setChecked(bool(getattr(obj, "WholeSolid", False)))
             self.radius_law.setText(", ".join(obj.RadiusLaw))
             for entry in obj.Setbacks:
-                names, distance = entry.split(":")[:-1], float(entry.split(":")[-1])
+                # Kept as text: a malformed entry shows as it is and is refused on OK, named.
+                *names, distance = entry.split(":")
+                names = names or [""]
                 self._add_setback_row(names[0], names[1] if len(names) > 1 else "", distance)
         else:
             self.radius.setValue(default_radius())
@@ -343,7 +345,9 @@ class BlendTaskPanel:
         row = self.setback_table.rowCount()
         self.setback_table.blockSignals(True)
         self.setback_table.insertRow(row)
-        for column, text in enumerate((vertex, edge, f"{float(distance):g}")):
+        if isinstance(distance, (int, float)):
+            distance = f"{float(distance):g}"
+        for column, text in enumerate((vertex, edge, distance)):
             self.setback_table.setItem(row, column, QtGui.QTableWidgetItem(text))
         self.setback_table.blockSignals(False)
 
