@@ -263,6 +263,15 @@ def check_corner_setback(results, doc):
     Gui.Selection.addSelection(doc.Name, box.Name, "Vertex1")
     panel.add_selected_vertices()
     results["corner_rows_default"] = panel.setback_entries()
+    # A setback too small for the radii: the preview and OK name the vertex and the smallest one.
+    serial = panel.preview_process.serial
+    panel.setback_table.item(0, 2).setText("0.5")
+    wait_until(lambda: panel.preview_process.serial > serial and not panel.preview_busy, 30)
+    results["corner_small_preview"] = panel.preview_label.text()
+    results["corner_small_returned"] = panel.accept()
+    process_events()
+    results["corner_small_status"] = panel.status.text()
+    results["corner_small_doc_unchanged"] = state(doc) == before
     serial = panel.preview_process.serial
     panel.setback_table.item(0, 2).setText("3.5")  # the user types 3.5 in the Setback cell
     results["corner_rows"] = panel.setback_entries()

@@ -136,6 +136,13 @@ def test_corner_setback_set_in_the_panel_reaches_the_feature(session):
     assert session["corner_first"]["faces"] == 3 + 3 + 3
     # Add selected vertices: the row starts at twice the radius (Setback automatic).
     assert session["corner_rows_default"] == ["Vertex1:4"]
+    # 0.5 mm is too small for three 2 mm blends: the vertex and the smallest setback are named.
+    small = "Vertex1: setback 0.5 mm is too small for the radii of Edge1, Edge10, Edge2"
+    assert session["corner_small_preview"].startswith("Preview: " + small)
+    assert "smallest practical setback is" in session["corner_small_preview"]
+    assert session["corner_small_returned"] is False
+    assert small in session["corner_small_status"]
+    assert session["corner_small_doc_unchanged"] is True
     assert session["corner_rows"] == ["Vertex1:3.5"]
     assert session["corner_done"] is True
     assert session["corner_setback_preview"]["faces"] == 9
