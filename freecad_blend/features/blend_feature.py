@@ -20,8 +20,10 @@ from freecad_blend.errors import BlendError
 __all__ = [
     "BlendFeature",
     "make_blend",
+    "parse_edge_radii",
     "parse_radius_law",
     "parse_setbacks",
+    "format_edge_radii",
     "format_radius_law",
     "format_setbacks",
     "set_view_provider_factory",
@@ -69,6 +71,15 @@ _INPUT_PROPERTIES = (
         "Blend",
         "Radius law along every edge as 'position:radius' entries, position from 0 (start) to 1 "
         "(end), radius in mm, e.g. 0:2, 0.5:3, 1:2. When set it overrides Radius and RadiusEnd.",
+        0,
+    ),
+    (
+        "App::PropertyStringList",
+        "EdgeRadii",
+        "Blend",
+        "Radii of single edges as 'Edge:radius' (Edge3:2.5) or 'Edge:start:end' (Edge3:2:3, "
+        "linear along the edge) entries; they override Radius, RadiusEnd and RadiusLaw for those "
+        "edges, which must be in Base.",
         0,
     ),
     (
@@ -151,9 +162,12 @@ class BlendFeature:
         import freecad_blend
 
         base, edges = _resolve_base(obj)
-        radius = _radius_argument(obj, edges)
         if getattr(obj, "WholeSolid", False):
             edges, radius = "all", float(obj.Radius.Value)
+            if radius <= 0.0:
+                raise BlendError(f"{obj.Label}: Radius must be greater than 0 mm")
+        else:
+            radius = _radius_argument(obj, edges)
         setback = _setback_argument(obj, base.Shape)
         result = freecad_blend.blend(
             base.Shape, edges, radius, setback=setback, tolerance=float(obj.Tolerance.Value)
@@ -185,6 +199,7 @@ def make_blend(
     *,
     radius_end=None,
     radius_law=None,
+    edge_radii=None,
     setbacks=None,
     setback=None,
     tolerance=1e-4,
@@ -200,6 +215,8 @@ def make_blend(
         radius_end: radius at the end of each edge in mm, for a linearly varying blend.
         radius_law: ``[(position, radius), ...]`` with positions from 0 to 1 along each edge;
             overrides ``radius``/``radius_end`` in the blend.
+        edge_radii: ``{edge_name: radius or (r_start, r_end)}`` in mm for single edges; overrides
+            the radii above for those edges.
         setbacks: ``{vertex_name: distance}`` or ``{(vertex_name, edge_name): distance}`` in mm
             for chosen corners or edge ends.
         setback: one setback in mm for every corner; ``None`` lets the vertex blender choose.
@@ -221,6 +238,7 @@ def make_blend(
     obj.Radius = float(radius)
     obj.RadiusEnd = float(radius_end) if radius_end else 0.0
     obj.RadiusLaw = format_radius_law(radius_law) if radius_law else []
+    obj.EdgeRadii = format_edge_radii(edge_radii) if edge_radii else []
     obj.Setback = float(setback) if setback else 0.0
     obj.Setbacks = format_setbacks(setbacks) if setbacks else []
     obj.Tolerance = float(tolerance)
@@ -254,6 +272,39 @@ def parse_radius_law(entries, label="Blend"):
         law.append((position, value))
     law.sort()
     return law
+
+
+def parse_edge_radii(entries, label="Blend"):
+    """``["Edge3:2.5", "Edge4:2:3"]`` -> ``{"Edge3": 2.5, "Edge4": (2.0, 3.0)}``.
+
+    Raises BlendError naming the object and the entry when an entry is malformed, does not name
+    an edge, or a radius is not positive.
+    """
+    radii = {}
+    for entry in entries:
+        name, *values = entry.split(":")
+        try:
+            numbers = [float(v) for v in values]
+        except ValueError:
+            numbers = []
+        if not name.startswith("Edge") or len(numbers) not in (1, 2):
+            raise BlendError(
+                f"{label}: EdgeRadii entry '{entry}' is not 'Edge:radius' or 'Edge:start:end' "
+                "(e.g. Edge3:2.5, Edge3:2:3)"
+            )
+        if min(numbers) <= 0.0:
+            raise BlendError(f"{label}: EdgeRadii entry '{entry}' has a radius that is not > 0")
+        radii[name] = numbers[0] if len(numbers) == 1 else tuple(numbers)
+    return radii
+
+
+def format_edge_radii(radii):
+    """``{"Edge3": 2.5, "Edge4": (2, 3)}`` -> ``["Edge3:2.5", "Edge4:2:3"]``."""
+    entries = []
+    for name, value in radii.items():
+        values = value if isinstance(value, (tuple, list)) else (value,)
+        entries.append(":".join([name] + [f"{float(v):g}" for v in values]))
+    return entries
 
 
 def format_radius_law(law):
@@ -352,6 +403,23 @@ def _edge_index(name):
 
 def _radius_argument(obj, edges):
     """The ``radius`` argument of :func:`freecad_blend.blend` for the object's radius settings."""
+    common = _common_radius_argument(obj, edges)
+    entries = getattr(obj, "EdgeRadii", [])
+    if not entries:
+        return common
+    own = parse_edge_radii(entries, obj.Label)
+    stray = [e for e in own if e not in edges]
+    if stray:
+        raise BlendError(
+            f"{obj.Label}: EdgeRadii names {', '.join(stray)}, which is not among the edges to "
+            "blend in Base"
+        )
+    radius = common if isinstance(common, dict) else {e: common for e in edges}
+    radius.update(own)
+    return radius
+
+
+def _common_radius_argument(obj, edges):
     if obj.RadiusLaw:
         law = parse_radius_law(obj.RadiusLaw, obj.Label)
         return {edge: law for edge in edges}

@@ -16,7 +16,13 @@ import FreeCAD as App
 import FreeCADGui as Gui
 from PySide import QtCore, QtGui
 
-from freecad_blend.features.blend_feature import format_radius_law, parse_radius_law, parse_setbacks
+from freecad_blend.features.blend_feature import (
+    format_edge_radii,
+    format_radius_law,
+    parse_edge_radii,
+    parse_radius_law,
+    parse_setbacks,
+)
 from freecad_blend.gui import preview_process
 from freecad_blend.gui.icons import icon
 from freecad_blend.gui.recording import object_ref, run_in_transaction, verify_valid
@@ -72,6 +78,7 @@ class BlendTaskPanel:
         self.preview_node = None
         self.preview_result = None
         self.preview_error = None
+        self.edge_radii = {}  # edge name -> radius or (r_start, r_end): the list's own radii
         self.preview_process = preview_process.shared(self._preview_answer)
         self.form = self._build_form()
         self._load(obj, edges)
@@ -111,6 +118,21 @@ class BlendTaskPanel:
         buttons.addWidget(self.add_button)
         buttons.addWidget(self.remove_button)
         edges_layout.addLayout(buttons)
+        own_buttons = QtGui.QHBoxLayout()
+        self.own_radius_button = QtGui.QPushButton(translate("Own radius"))
+        self.own_radius_button.setToolTip(
+            translate(
+                "Give the edges selected in the list the radius (and end radius) set below; "
+                "the list shows it after the edge name"
+            )
+        )
+        self.common_radius_button = QtGui.QPushButton(translate("Common radius"))
+        self.common_radius_button.setToolTip(
+            translate("Let the edges selected in the list use the common radius again")
+        )
+        own_buttons.addWidget(self.own_radius_button)
+        own_buttons.addWidget(self.common_radius_button)
+        edges_layout.addLayout(own_buttons)
         self.whole_solid = QtGui.QCheckBox(translate("Whole solid (every sharp edge)"))
         self.whole_solid.setToolTip(
             translate(
@@ -243,6 +265,8 @@ class BlendTaskPanel:
 
         self.add_button.clicked.connect(self.add_selected)
         self.remove_button.clicked.connect(self.remove_chosen)
+        self.own_radius_button.clicked.connect(self.set_own_radius)
+        self.common_radius_button.clicked.connect(self.clear_own_radius)
         self.add_vertex_button.clicked.connect(self.add_selected_vertices)
         self.remove_vertex_button.clicked.connect(self.remove_setback_rows)
         self.stop_button.clicked.connect(self.stop_preview)
@@ -278,6 +302,10 @@ class BlendTaskPanel:
             self.tolerance.setValue(obj.Tolerance.Value)
             self.whole_solid.setChecked(bool(getattr(obj, "WholeSolid", False)))
             self.radius_law.setText(", ".join(obj.RadiusLaw))
+            try:
+                self.edge_radii = parse_edge_radii(obj.EdgeRadii, obj.Label)
+            except ValueError as exc:  # shown, and the entries are dropped when OK rewrites them
+                App.Console.PrintWarning(f"{exc}\n")
             for entry in obj.Setbacks:
                 # Kept as text: a malformed entry shows as it is and is refused on OK, named.
                 *names, distance = entry.split(":")
@@ -290,7 +318,7 @@ class BlendTaskPanel:
             self.tolerance.setValue(default_tolerance())
         self.radius_end.setEnabled(self.variable.isChecked())
         for name in edges:
-            self.edge_list.addItem(name)
+            self._add_edge_item(name)
         self._show_base()
         self.schedule_preview()
 
@@ -303,7 +331,53 @@ class BlendTaskPanel:
     # ---- edge picking -----------------------------------------------------------------------
 
     def edges(self):
-        return [self.edge_list.item(i).text() for i in range(self.edge_list.count())]
+        return [
+            self.edge_list.item(i).data(QtCore.Qt.UserRole) for i in range(self.edge_list.count())
+        ]
+
+    def _add_edge_item(self, name):
+        item = QtGui.QListWidgetItem()
+        item.setData(QtCore.Qt.UserRole, name)
+        self.edge_list.addItem(item)
+        self._show_edge_radius(item)
+
+    def _show_edge_radius(self, item):
+        name = item.data(QtCore.Qt.UserRole)
+        radius = self.edge_radii.get(name)
+        if radius is None:
+            item.setText(name)
+        elif isinstance(radius, tuple):
+            item.setText(f"{name}: {radius[0]:g} \u2192 {radius[1]:g} mm")
+        else:
+            item.setText(f"{name}: {radius:g} mm")
+
+    def set_own_radius(self):
+        """The edges selected in the list get the radius (and end radius) of the form."""
+        items = self.edge_list.selectedItems()
+        if not items:
+            self.status.setText(translate("Select edges in the list first"))
+            return
+        radius = self.radius.value()
+        if self.variable.isChecked() and self.radius_end.value() != radius:
+            value = (radius, self.radius_end.value())
+        else:
+            value = radius
+        for item in items:
+            self.edge_radii[item.data(QtCore.Qt.UserRole)] = value
+            self._show_edge_radius(item)
+        self.status.clear()
+        self.schedule_preview()
+
+    def clear_own_radius(self):
+        for item in self.edge_list.selectedItems():
+            self.edge_radii.pop(item.data(QtCore.Qt.UserRole), None)
+            self._show_edge_radius(item)
+        self.schedule_preview()
+
+    def own_radii(self):
+        """The own radii of the edges still in the list."""
+        present = set(self.edges())
+        return {e: r for e, r in self.edge_radii.items() if e in present}
 
     def add_selected(self):
         """Add the edges selected in the 3D view (of the base, or of the first object picked)."""
@@ -322,18 +396,25 @@ class BlendTaskPanel:
         present = set(self.edges())
         for name in names:
             if name not in present:
-                self.edge_list.addItem(name)
+                self._add_edge_item(name)
         self.status.clear()
         self.schedule_preview()
 
     def remove_chosen(self):
         for item in self.edge_list.selectedItems():
+            self.edge_radii.pop(item.data(QtCore.Qt.UserRole), None)
             self.edge_list.takeItem(self.edge_list.row(item))
         self.schedule_preview()
 
     def _whole_solid_toggled(self, checked):
         # The planner picks the edges: the list and its buttons give way to the rest of the panel.
-        for widget in (self.edge_list, self.add_button, self.remove_button):
+        for widget in (
+            self.edge_list,
+            self.add_button,
+            self.remove_button,
+            self.own_radius_button,
+            self.common_radius_button,
+        ):
             widget.setVisible(not checked)
         for widget in (self.variable, self.radius_law):
             widget.setEnabled(not checked)
@@ -428,6 +509,11 @@ class BlendTaskPanel:
                 radius = {e: [list(p) for p in parse_radius_law(law)] for e in edges}
             elif self.variable.isChecked() and self.radius_end.value() != radius:
                 radius = {e: [radius, self.radius_end.value()] for e in edges}
+            own = self.own_radii()
+            if own:
+                if not isinstance(radius, dict):
+                    radius = {e: radius for e in edges}
+                radius.update({e: list(r) if isinstance(r, tuple) else r for e, r in own.items()})
         setback = self.setback.value() or None
         return edges, radius, setback, self.setback_entries(), self.tolerance.value()
 
@@ -576,6 +662,8 @@ class BlendTaskPanel:
             )
             if law:
                 options += f", radius_law={parse_radius_law(law)!r}"
+            if self.own_radii() and not self.whole_solid.isChecked():
+                options += f", edge_radii={self.own_radii()!r}"
             if setbacks:
                 options += f", setbacks={parse_setbacks(setbacks)!r}"
             if self.whole_solid.isChecked():
@@ -592,6 +680,7 @@ class BlendTaskPanel:
             f"{obj}.Radius = {radius!r}",
             f"{obj}.RadiusEnd = {radius_end!r}",
             f"{obj}.RadiusLaw = {format_radius_law(parse_radius_law(law)) if law else []!r}",
+            f"{obj}.EdgeRadii = {format_edge_radii(self.own_radii())!r}",
             f"{obj}.Setback = {setback!r}",
             f"{obj}.Setbacks = {setbacks!r}",
             f"{obj}.Tolerance = {tolerance!r}",

@@ -82,6 +82,34 @@ def test_variable_radius_and_radius_law(doc, box):
     assert curved.Shape.Volume == pytest.approx(SIDE**3 - CORNER * SIDE * integral, rel=1e-5)
 
 
+def test_edge_radii_give_single_edges_their_own_radius(doc, box):
+    # Edge1 and Edge3 of a box share no vertex: two independent blends, 2 mm and 3 mm.
+    own = make_blend(box, ["Edge1", "Edge3"], 2.0, edge_radii={"Edge3": 3.0}, name="Own")
+    ramp = make_blend(box, ["Edge1", "Edge3"], 2.0, edge_radii={"Edge3": (2.0, 3.0)}, name="Ramp")
+    doc.recompute()
+    for obj in (own, ramp):
+        assert obj.isValid(), obj.getStatusString()
+        assert obj.MaxG1Angle.Value < 0.05
+    assert list(own.EdgeRadii) == ["Edge3:3"]
+    assert list(ramp.EdgeRadii) == ["Edge3:2:3"]
+    assert own.Shape.Volume == pytest.approx(SIDE**3 - CORNER * SIDE * (4.0 + 9.0), rel=1e-7)
+    linear = CORNER * SIDE * (4.0 + 6.0 + 9.0) / 3.0
+    assert ramp.Shape.Volume == pytest.approx(SIDE**3 - CORNER * 4.0 * SIDE - linear, rel=1e-6)
+
+
+def test_edge_radii_refuse_an_edge_not_blended(doc, box):
+    stray = make_blend(box, ["Edge1"], 2.0, edge_radii={"Edge3": 3.0}, name="Stray")
+    bad = make_blend(box, ["Edge1"], 2.0, name="Bad")
+    bad.EdgeRadii = ["Edge1:-1"]
+    doc.recompute()
+    assert not stray.isValid()
+    assert "Stray: EdgeRadii names Edge3, which is not among the edges to blend" in (
+        stray.getStatusString()
+    )
+    assert not bad.isValid()
+    assert "Bad: EdgeRadii entry 'Edge1:-1' has a radius that is not > 0" in bad.getStatusString()
+
+
 def test_blend_follows_its_base(doc, box):
     edge = _vertical_edge(box)
     blend = make_blend(box, [edge], 2.0)

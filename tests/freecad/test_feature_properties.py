@@ -46,6 +46,7 @@ def test_properties_have_groups_units_and_tooltips(doc, box):
         "Radius": ("App::PropertyLength", "Blend"),
         "RadiusEnd": ("App::PropertyLength", "Blend"),
         "RadiusLaw": ("App::PropertyStringList", "Blend"),
+        "EdgeRadii": ("App::PropertyStringList", "Blend"),
         "Tolerance": ("App::PropertyLength", "Blend"),
         "Setback": ("App::PropertyLength", "Corners"),
         "Setbacks": ("App::PropertyStringList", "Corners"),
@@ -173,3 +174,16 @@ def test_setback_errors_name_the_entry(entry, message):
     with pytest.raises(BlendError, match=message) as info:
         parse_setbacks([entry], "Blend")
     assert str(info.value).startswith(f"Blend: Setbacks entry '{entry}'")
+
+
+def test_edge_radii_parse_and_format():
+    from freecad_blend.features.blend_feature import format_edge_radii, parse_edge_radii
+
+    radii = parse_edge_radii(["Edge3:2.5", "Edge4:2:3"])
+    assert radii == {"Edge3": 2.5, "Edge4": (2.0, 3.0)}
+    assert format_edge_radii(radii) == ["Edge3:2.5", "Edge4:2:3"]
+    for entry in ("Edge3", "Face1:2", "Edge3:a", "Edge3:1:2:3"):
+        with pytest.raises(BlendError, match=f"Blend: EdgeRadii entry '{entry}' is not"):
+            parse_edge_radii([entry])
+    with pytest.raises(BlendError, match="'Edge3:0' has a radius that is not > 0"):
+        parse_edge_radii(["Edge3:0"])

@@ -237,6 +237,43 @@ def check_bad_radius(results, doc):
     process_events()
 
 
+def check_own_radius(results, doc):
+    """Edge3 gets its own 3 mm in the list, Edge1 keeps the common 2 mm; OK makes that Blend."""
+    box = add_part(doc, "OwnBox", Part.makeBox(10, 10, 10))
+    before = state(doc)
+    panel = open_panel(base=box, edges=["Edge1", "Edge3"])
+    panel.radius.setValue(3.0)
+    panel.edge_list.item(1).setSelected(True)
+    panel.own_radius_button.click()
+    panel.radius.setValue(2.0)
+    results["own_items"] = [panel.edge_list.item(i).text() for i in range(panel.edge_list.count())]
+    serial = panel.preview_process.serial
+    wait(400)
+    results["own_done"] = wait_until(
+        lambda: panel.preview_process.serial > serial and not panel.preview_busy, 30
+    )
+    results["own_preview"] = panel.preview_result
+    results["own_macro"] = panel.macro_lines()
+    results["own_returned"] = panel.accept()
+    process_events()
+    added = [o for o in doc.Objects if o.Name not in before["objects"]]
+    results["own_undo_steps"] = doc.UndoCount - before["undo"]
+    if added:
+        blend = added[0]
+        results["own_blend"] = {
+            "valid": blend.isValid(),
+            "status": blend.getStatusString(),
+            "edge_radii": list(blend.EdgeRadii),
+            "volume": blend.Shape.Volume,
+        }
+        edit = open_panel(obj=blend)
+        results["own_edit_items"] = [
+            edit.edge_list.item(i).text() for i in range(edit.edge_list.count())
+        ]
+        edit.reject()
+        process_events()
+
+
 def corner_edges(shape, index):
     vertex = shape.Vertexes[index]
     return [
@@ -436,6 +473,7 @@ def main():
             ("whole solid preview", check_whole_solid_preview),
             ("ok while preview", check_ok_while_preview_runs),
             ("bad radius", check_bad_radius),
+            ("own radius", check_own_radius),
             ("corner setback", check_corner_setback),
             ("tangent chain", check_tangent_chain),
             ("tooltips", check_tooltips_and_translation),

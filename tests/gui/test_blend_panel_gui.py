@@ -131,6 +131,22 @@ def test_bad_radius_is_refused_in_the_panel_and_the_report_view(session):
     assert session["bad_row_doc_unchanged"] is True
 
 
+def test_an_edge_with_its_own_radius(session):
+    assert session["own_items"] == ["Edge1", "Edge3: 3 mm"]
+    assert session["own_done"] is True
+    assert session["own_preview"]["faces"] == 2
+    assert any("edge_radii={'Edge3': 3.0}" in line for line in session["own_macro"])
+    assert session["own_returned"] is True
+    assert session["own_undo_steps"] == 1
+    blend = session["own_blend"]
+    assert blend["valid"] is True, blend["status"]
+    assert blend["edge_radii"] == ["Edge3:3"]
+    # Two independent rolling-ball blends on a 10 mm cube: (1 - pi/4) * 10 * (2^2 + 3^2).
+    corner = 1.0 - 3.141592653589793 / 4.0
+    assert blend["volume"] == pytest.approx(1000.0 - corner * 10.0 * (4.0 + 9.0), rel=1e-7)
+    assert session["own_edit_items"] == ["Edge1", "Edge3: 3 mm"]
+
+
 def test_corner_setback_set_in_the_panel_reaches_the_feature(session):
     assert session["corner_edges"] == ["Edge1", "Edge2", "Edge10"]
     assert session["corner_first"]["faces"] == 3 + 3 + 3
