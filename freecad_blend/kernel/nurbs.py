@@ -45,57 +45,54 @@ def find_span(knots: np.ndarray, degree: int, n_poles: int, t: np.ndarray) -> np
 def basis_derivatives(
     knots: np.ndarray, degree: int, span: np.ndarray, t: np.ndarray, order: int
 ) -> np.ndarray:
-    """Non-zero B-spline basis functions and their derivatives (The NURBS Book A2.3, vectorised).
+    """Non-zero B-spline basis functions and their derivatives (The NURBS Book A2.2/A2.3).
 
     span, t : (k,). Returns (k, order + 1, degree + 1) float64: ``[..., m, j]`` is the m-th
     derivative of ``N_{span - degree + j, degree}`` at ``t``. Derivatives above the degree are 0.
+
+    Vectorised over the parameters and over the functions of one degree: the triangle of A2.2 is
+    built one degree at a time, keeping the quotients ``N_{i, d-1} / (u_{i+d} - u_i)``; the m-th
+    derivative of degree d is ``d * (q_{i-1} - q_i)`` applied to the (m-1)-th derivatives of
+    degree d - 1 (NURBS Book eq. 2.9). Every denominator is at least the span's length, so none
+    is zero.
     """
     t = np.asarray(t, dtype=float)
     p = degree
     k = t.shape[0]
-    ndu = np.zeros((k, p + 1, p + 1))
-    ndu[:, 0, 0] = 1.0
-    left = np.zeros((k, p + 1))
-    right = np.zeros((k, p + 1))
-    for j in range(1, p + 1):
-        left[:, j] = t - knots[span + 1 - j]
-        right[:, j] = knots[span + j] - t
-        saved = np.zeros(k)
-        for r in range(j):
-            ndu[:, j, r] = right[:, r + 1] + left[:, j - r]
-            temp = ndu[:, r, j - 1] / ndu[:, j, r]
-            ndu[:, r, j] = saved + right[:, r + 1] * temp
-            saved = left[:, j - r] * temp
-        ndu[:, j, j] = saved
-    ders = np.zeros((k, order + 1, p + 1))
-    ders[:, 0, :] = ndu[:, :, p]
+    span = np.asarray(span)
+    j_all = np.arange(1, p + 1)
+    left = t[:, None] - knots[span[:, None] + 1 - j_all[None, :]]  # left[:, j-1] = t - u_{s+1-j}
+    right = knots[span[:, None] + j_all[None, :]] - t[:, None]  # right[:, j-1] = u_{s+j} - t
     top = min(order, p)
-    a = np.zeros((k, 2, p + 1))
-    for r in range(p + 1):
-        s1, s2 = 0, 1
-        a[:, 0, :] = 0.0
-        a[:, 0, 0] = 1.0
-        for kk in range(1, top + 1):
-            d = np.zeros(k)
-            rk = r - kk
-            pk = p - kk
-            if r >= kk:
-                a[:, s2, 0] = a[:, s1, 0] / ndu[:, pk + 1, rk]
-                d = a[:, s2, 0] * ndu[:, rk, pk]
-            j1 = 1 if rk >= -1 else -rk
-            j2 = kk - 1 if r - 1 <= pk else p - r
-            for j in range(j1, j2 + 1):
-                a[:, s2, j] = (a[:, s1, j] - a[:, s1, j - 1]) / ndu[:, pk + 1, rk + j]
-                d = d + a[:, s2, j] * ndu[:, rk + j, pk]
-            if r <= pk:
-                a[:, s2, kk] = -a[:, s1, kk - 1] / ndu[:, pk + 1, r]
-                d = d + a[:, s2, kk] * ndu[:, r, pk]
-            ders[:, kk, r] = d
-            s1, s2 = s2, s1
-    factor = float(p)
-    for kk in range(1, top + 1):
-        ders[:, kk, :] *= factor
-        factor *= p - kk
+    levels = []  # basis of degree d (k, d + 1), kept for the last `top` degrees
+    denoms = []  # (k, d) denominators of the step to degree d
+    basis = np.ones((k, 1))
+    for d in range(1, p + 1):
+        r_part = right[:, :d]  # u_{s+r+1} - t for r = 0..d-1
+        l_part = left[:, d - 1 :: -1]  # t - u_{s+1-d+r} for r = 0..d-1
+        den = r_part + l_part
+        temp = basis / den
+        new = np.empty((k, d + 1))
+        new[:, :d] = r_part * temp
+        new[:, d] = 0.0
+        new[:, 1:] += l_part * temp
+        if d > p - top:
+            levels.append(basis)
+            denoms.append(den)
+        basis = new
+    ders = np.zeros((k, order + 1, p + 1))
+    ders[:, 0, :] = basis
+    for m in range(1, top + 1):
+        # m-th derivative of degree p from the (m-1)-th derivatives of degree p - 1, ... down
+        # to the basis of degree p - m
+        cur = levels[top - m]
+        for d in range(p - m + 1, p + 1):
+            q = cur / denoms[d - (p - top) - 1]
+            nxt = np.zeros((k, d + 1))
+            nxt[:, :-1] -= q
+            nxt[:, 1:] += q
+            cur = d * nxt
+        ders[:, m, :] = cur
     return ders
 
 
@@ -213,17 +210,30 @@ class NurbsCurve:
         span = find_span(self.knots, self.degree, n, t)
         ders = basis_derivatives(self.knots, self.degree, span, t, order)
         idx = span[:, None] - self.degree + np.arange(self.degree + 1)[None, :]
-        net = self.homogeneous()[idx]  # (k, p + 1, d + 1)
-        return np.einsum("kmj,kjc->kmc", ders, net)
+        net = self._net()[idx]  # (k, p + 1, c)
+        return np.matmul(ders, net)
+
+    def _net(self) -> np.ndarray:
+        """The poles the evaluators contract: Cartesian (n, d) for a non-rational curve,
+        homogeneous (n, d + 1) otherwise (computed once)."""
+        net = self.__dict__.get("_net_cache")
+        if net is None:
+            net = self.poles if np.all(self.weights == 1.0) else self.homogeneous()
+            object.__setattr__(self, "_net_cache", net)
+        return net
 
     def evaluate(self, t) -> np.ndarray:
         """Points at parameters t (k,): (k, d) float64."""
         h = self._homogeneous_derivatives(t, 0)[:, 0, :]
+        if self._net() is self.poles:
+            return h
         return h[:, :-1] / h[:, -1:]
 
     def derivatives(self, t, order: int = 1) -> np.ndarray:
         """Rational derivatives (The NURBS Book A4.2): (k, order + 1, d); [:, 0] is the point."""
         h = self._homogeneous_derivatives(t, order)
+        if self._net() is self.poles:  # non-rational: w = 1, its derivatives 0
+            return h
         a = h[:, :, :-1]
         w = h[:, :, -1]
         out = np.zeros_like(a)
@@ -354,12 +364,28 @@ class NurbsSurface:
         dv = basis_derivatives(self.knots_v, q, sv, v, order)
         iu = su[:, None] - p + np.arange(p + 1)[None, :]
         iv = sv[:, None] - q + np.arange(q + 1)[None, :]
-        net = self.homogeneous()[iu[:, :, None], iv[:, None, :]]  # (k, p+1, q+1, d+1)
-        return np.einsum("kia,kjb,kabc->kijc", du, dv, net)
+        net = self._net()[iu[:, :, None], iv[:, None, :]]  # (k, p+1, q+1, c)
+        k, c = net.shape[0], net.shape[-1]
+        # contract v, then u, as batched matrix products: (k, p+1, o+1, c), then (k, o+1, o+1, c)
+        net_v = np.matmul(dv[:, None, :, :], net)
+        out = np.matmul(du, net_v.reshape(k, p + 1, -1))
+        return out.reshape(k, order + 1, order + 1, c)
+
+    def _net(self) -> np.ndarray:
+        """The poles the evaluators contract: Cartesian (nu, nv, d) for a non-rational surface,
+        homogeneous (nu, nv, d + 1) otherwise (computed once)."""
+        net = self.__dict__.get("_net_cache")
+        if net is None:
+            w = self.weights
+            net = self.poles if np.all(w == 1.0) else self.homogeneous()
+            object.__setattr__(self, "_net_cache", net)
+        return net
 
     def evaluate(self, u, v) -> np.ndarray:
         """Points at (u, v) pairs, u, v (k,): (k, d) float64."""
         h = self._homogeneous_derivatives(u, v, 0)[:, 0, 0, :]
+        if self._net() is self.poles:
+            return h
         return h[:, :-1] / h[:, -1:]
 
     def derivatives(self, u, v, order: int = 1) -> np.ndarray:
@@ -368,6 +394,8 @@ class NurbsSurface:
         Returns (k, order + 1, order + 1, d): ``[:, i, j]`` = d^(i+j) S / du^i dv^j.
         """
         h = self._homogeneous_derivatives(u, v, order)
+        if self._net() is self.poles:  # non-rational: w = 1, its derivatives 0
+            return h
         a = h[..., :-1]
         w = h[..., -1]
         out = np.zeros_like(a)

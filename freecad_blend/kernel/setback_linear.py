@@ -88,6 +88,93 @@ class Solution:
         return out
 
 
+#: an equation whose coefficients cancel to below this fraction of the largest equation's norm
+#: states nothing (the same condition written from two seams); scaled to unit norm it would turn
+#: round-off into a random equation with an O(1) right-hand side
+CANCELLED_ROW = 1e-12
+#: singular values of the scaled equalities below this fraction of the largest count as zero
+RANK_CUT = 1e-11
+
+
+class _Rows:
+    """Sparse rows as triplets, appended row by row (so the triplets are grouped by row).
+
+    A column ``c >= 0`` is coordinate ``c % 3`` of point ``c // 3``; ``c < 0`` is scalar ``-c - 1``
+    (scalars get their columns after the points once the problem is complete).
+    """
+
+    __slots__ = ("rows", "cols", "vals", "rhs", "extra")
+
+    def __init__(self):
+        self.rows: list[int] = []
+        self.cols: list[int] = []
+        self.vals: list[float] = []
+        self.rhs: list[float] = []
+        self.extra: list = []  # the tag (equalities) or the weight (objective) of each row
+
+    def add(self, cols, vals, rhs: float, extra) -> None:
+        i = len(self.rhs)
+        self.rows.extend([i] * len(cols))
+        self.cols.extend(cols)
+        self.vals.extend(vals)
+        self.rhs.append(rhs)
+        self.extra.append(extra)
+
+    def __len__(self) -> int:
+        return len(self.rhs)
+
+    def triplets(self, n_points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        cols = np.array(self.cols, dtype=np.int64)
+        cols = np.where(cols >= 0, cols, 3 * n_points - cols - 1)
+        return np.array(self.rows, dtype=np.int64), cols, np.array(self.vals, dtype=float)
+
+
+def _expr_cols(expr: PointExpr, coord: int, scale: float = 1.0) -> tuple[list, list]:
+    return [3 * k + coord for k in expr.terms], [c * scale for c in expr.terms.values()]
+
+
+def _components(rows: np.ndarray, cols: np.ndarray, n_cols: int) -> np.ndarray:
+    """Connected components of the columns, two columns being linked by a row using both.
+
+    rows, cols : (nnz,) the non-zeros. Returns (n_cols,) int64 labels (a root column per
+    component; an unused column is its own component).
+    """
+    parent = list(range(n_cols))
+
+    def root(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    first: dict[int, int] = {}
+    for r, c in zip(rows.tolist(), cols.tolist(), strict=True):
+        f = first.setdefault(r, c)
+        if f != c:
+            ra, rb = root(f), root(c)
+            if ra != rb:
+                parent[ra] = rb
+    return np.array([root(c) for c in range(n_cols)], dtype=np.int64)
+
+
+def _gram(rows, cols, vals, weights, rhs, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``A^T W A`` (n, n) and ``A^T W g`` (n,) of sparse rows grouped by row, weights W per row."""
+    if rows.size == 0:
+        return np.zeros((n, n)), np.zeros(n)
+    starts = np.flatnonzero(np.concatenate([[True], rows[1:] != rows[:-1]]))
+    counts = np.diff(np.append(starts, rows.size))
+    per = np.repeat(counts, counts)  # entries in the row of each entry
+    first = np.repeat(np.arange(rows.size), per)
+    offset = np.arange(first.size) - np.repeat(np.cumsum(per) - per, per)
+    second = np.repeat(np.repeat(starts, counts), per) + offset
+    wv = weights[rows] * vals
+    gram = np.bincount(
+        cols[first] * n + cols[second], weights=wv[first] * vals[second], minlength=n * n
+    ).reshape(n, n)
+    atg = np.bincount(cols, weights=wv * rhs[rows], minlength=n)
+    return gram, atg
+
+
 @dataclass
 class LinearProblem:
     """Unknown points and scalars, linear equalities, and a least-squares objective."""
@@ -95,8 +182,8 @@ class LinearProblem:
     n_points: int = 0
     n_scalars: int = 0
     guesses: list = field(default_factory=list)
-    _eq_rows: list = field(default_factory=list)  # (dict col -> coeff, rhs, tag)
-    _obj_rows: list = field(default_factory=list)  # (dict col -> coeff, rhs, weight)
+    _eq: _Rows = field(default_factory=_Rows)  # equalities, tagged
+    _obj: _Rows = field(default_factory=_Rows)  # objective rows, weighted
 
     def point(self, guess) -> PointExpr:
         self.guesses.append(np.asarray(guess, dtype=float))
@@ -107,103 +194,135 @@ class LinearProblem:
         self.n_scalars += 1
         return self.n_scalars - 1
 
-    def _point_cols(self, expr: PointExpr, coord: int) -> dict:
-        return {("p", k, coord): c for k, c in expr.terms.items()}
+    @staticmethod
+    def _vector_rows(target: _Rows, expr: PointExpr, scalar_terms, extra) -> None:
+        for c in range(3):
+            cols, vals = _expr_cols(expr, c)
+            for sid, vec in scalar_terms:
+                cols.append(-sid - 1)
+                vals.append(float(vec[c]))
+            target.add(cols, vals, -float(expr.const[c]), extra)
+
+    @staticmethod
+    def _plane_row(target: _Rows, expr: PointExpr, normal, extra) -> None:
+        cols: list = []
+        vals: list = []
+        for c in range(3):
+            cc, vv = _expr_cols(expr, c, float(normal[c]))
+            cols.extend(cc)
+            vals.extend(vv)
+        target.add(cols, vals, -float(np.dot(normal, expr.const)), extra)
 
     def vector_equation(self, expr: PointExpr, scalar_terms=(), tag=None) -> None:
         """``expr + sum_l s_l * vec_l = 0`` (three equations); scalar_terms: [(scalar id, (3,))]."""
         if expr.is_fixed and not scalar_terms:
             return
-        for c in range(3):
-            row = self._point_cols(expr, c)
-            for sid, vec in scalar_terms:
-                key = ("s", sid, 0)
-                row[key] = row.get(key, 0.0) + float(vec[c])
-            self._eq_rows.append((row, -float(expr.const[c]), tag))
+        self._vector_rows(self._eq, expr, scalar_terms, tag)
 
     def soft_vector_equation(self, expr: PointExpr, scalar_terms=(), weight: float = 1.0) -> None:
         """Add ``weight * |expr + sum_l s_l * vec_l|^2`` to the objective (a soft equation)."""
-        for c in range(3):
-            row = self._point_cols(expr, c)
-            for sid, vec in scalar_terms:
-                key = ("s", sid, 0)
-                row[key] = row.get(key, 0.0) + float(vec[c])
-            self._obj_rows.append((row, -float(expr.const[c]), weight))
+        self._vector_rows(self._obj, expr, scalar_terms, weight)
 
     def plane_equation(self, expr: PointExpr, normal, tag=None) -> None:
         """``normal . expr = 0``: a point difference lies in the plane with this normal."""
         if expr.is_fixed:
             return
-        row: dict = {}
-        for c in range(3):
-            for key, val in self._point_cols(expr, c).items():
-                row[key] = row.get(key, 0.0) + float(normal[c]) * val
-        self._eq_rows.append((row, -float(np.dot(normal, expr.const)), tag))
+        self._plane_row(self._eq, expr, normal, tag)
 
     def soft_plane_equation(self, expr: PointExpr, normal, weight: float = 1.0) -> None:
         """Add ``weight * (normal . expr)^2`` to the objective."""
         if expr.is_fixed:
             return
-        row: dict = {}
-        for c in range(3):
-            for key, val in self._point_cols(expr, c).items():
-                row[key] = row.get(key, 0.0) + float(normal[c]) * val
-        self._obj_rows.append((row, -float(np.dot(normal, expr.const)), weight))
+        self._plane_row(self._obj, expr, normal, weight)
 
     def objective(self, expr: PointExpr, weight: float = 1.0) -> None:
         """Add ``weight * |expr|^2`` to the objective."""
         if expr.is_fixed:
             return
-        for c in range(3):
-            self._obj_rows.append((self._point_cols(expr, c), -float(expr.const[c]), weight))
+        self._vector_rows(self._obj, expr, (), weight)
 
     def scalar_objective(self, sid: int, target: float, weight: float) -> None:
-        self._obj_rows.append(({("s", sid, 0): 1.0}, float(target), weight))
-
-    def _col(self, key) -> int:
-        kind, k, c = key
-        return 3 * k + c if kind == "p" else 3 * self.n_points + k
-
-    def _matrix(self, rows) -> tuple[np.ndarray, np.ndarray]:
-        n = 3 * self.n_points + self.n_scalars
-        mat = np.zeros((len(rows), n))
-        rhs = np.zeros(len(rows))
-        for i, row in enumerate(rows):
-            for key, val in row[0].items():
-                mat[i, self._col(key)] += val
-            rhs[i] = row[1]
-        return mat, rhs
+        self._obj.add([-sid - 1], [1.0], float(target), weight)
 
     def solve(self, regularisation: float = 1e-9) -> Solution:
-        """Minimise the objective subject to the equalities (KKT system, least-squares solve)."""
+        """Minimise the objective subject to the equalities (null-space method).
+
+        ``z = z0 + N y``: ``z0`` solves the equalities in the least-squares sense (an incompatible
+        corner shows as a residual rather than as a failure), the orthonormal ``N`` spans their
+        null space (rank from the singular values: the equations repeat at the vertices, where
+        several seams state the same condition), and ``y`` minimises the objective plus
+        ``regularisation * |y|^2``. The equalities are scaled to unit row norm so that one rank
+        tolerance fits every kind of equation; rows that cancel to round-off are left out.
+
+        The equalities fall apart into independent blocks of columns (the points of one seam
+        and its scalars, ...; unknowns in no equality are free), so the singular value
+        decompositions are of the blocks, with the rank cut relative to the largest singular
+        value of all of them, and the objective's normal matrix is assembled from its sparse
+        rows; both give the same ``z`` as one decomposition of the whole system.
+        """
         n = 3 * self.n_points + self.n_scalars
-        e_mat, e_rhs = self._matrix(self._eq_rows)
-        a_mat, a_rhs = self._matrix(self._obj_rows)
-        w = np.sqrt(np.array([r[2] for r in self._obj_rows])) if self._obj_rows else np.zeros(0)
-        a_mat = a_mat * w[:, None]
-        a_rhs = a_rhs * w
-        # scale the equalities to unit row norm so one tolerance fits every kind of equation
+        m = len(self._eq)
+        e_rows, e_cols, e_vals = self._eq.triplets(self.n_points)
+        e_rhs = np.array(self._eq.rhs, dtype=float)
+        e_mat = np.zeros((m, n))
+        np.add.at(e_mat, (e_rows, e_cols), e_vals)
         norms = np.linalg.norm(e_mat, axis=1)
-        norms[norms == 0.0] = 1.0
-        e_s = e_mat / norms[:, None]
-        f_s = e_rhs / norms
-        # null-space method: z = z0 + N y with E z0 = f in the least-squares sense (so an
-        # incompatible corner shows as a residual rather than as a failure) and the objective
-        # minimised over y. The equations repeat at the vertices, where several seams state the
-        # same condition, so the rank is found from the singular values.
-        _, sv, vt = np.linalg.svd(e_s, full_matrices=e_s.shape[0] < n)
-        rank = int(np.sum(sv > 1e-11 * (sv[0] if sv.size else 1.0)))
-        u_r = e_s @ vt[:rank].T / sv[:rank]
-        z0 = vt[:rank].T @ ((u_r.T @ f_s) / sv[:rank])
-        null = vt[rank:].T
-        lhs = null.T @ (a_mat.T @ a_mat) @ null + regularisation * np.eye(null.shape[1])
-        y = np.linalg.solve(lhs, null.T @ (a_mat.T @ (a_rhs - a_mat @ z0)))
-        sol = z0 + null @ y
-        z = sol[:n]
+        live = norms > CANCELLED_ROW * (norms.max() if m else 0.0)
+        # blocks of the live equations
+        nz_r, nz_c = np.nonzero(e_mat[live])
+        live_idx = np.flatnonzero(live)
+        label = _components(nz_r, nz_c, n)
+        used = np.zeros(n, dtype=bool)
+        used[nz_c] = True
+        row_label = np.full(m, -1, dtype=np.int64)
+        row_label[live_idx[nz_r]] = label[nz_c]
+        blocks = []
+        for root in np.unique(label[used]):
+            cols = np.flatnonzero(used & (label == root))
+            rows = np.flatnonzero(row_label == root)
+            sub = e_mat[np.ix_(rows, cols)] / norms[rows, None]
+            u, sv, vt = np.linalg.svd(sub, full_matrices=True)
+            blocks.append((rows, cols, u, sv, vt))
+        sv_max = max((float(b[3][0]) for b in blocks if b[3].size), default=1.0)
+        z0 = np.zeros(n)
+        null_cols = []  # (column indices, (len, k) orthonormal null basis of the block)
+        for rows, cols, u, sv, vt in blocks:
+            rank = int(np.sum(sv > RANK_CUT * sv_max))
+            f_b = e_rhs[rows] / norms[rows]
+            z0[cols] = vt[:rank].T @ ((u[:, :rank].T @ f_b) / sv[:rank])
+            if rank < cols.size:
+                null_cols.append((cols, vt[rank:].T))
+        # null space: the blocks' null bases, then the free columns
+        free = np.flatnonzero(~used)
+        k_c = sum(b.shape[1] for _, b in null_cols)
+        c_idx = np.concatenate([c for c, _ in null_cols]) if null_cols else np.zeros(0, int)
+        n_c = np.zeros((c_idx.size, k_c))
+        r0 = k0 = 0
+        for cols, basis in null_cols:
+            n_c[r0 : r0 + cols.size, k0 : k0 + basis.shape[1]] = basis
+            r0 += cols.size
+            k0 += basis.shape[1]
+        a_rows, a_cols, a_vals = self._obj.triplets(self.n_points)
+        weights = np.array(self._obj.extra, dtype=float)
+        gram, atg = _gram(a_rows, a_cols, a_vals, weights, np.array(self._obj.rhs), n)
+        b = atg - gram @ z0
+        h_cc = gram[np.ix_(c_idx, c_idx)]
+        h_cf = gram[np.ix_(c_idx, free)]
+        lhs = np.empty((k_c + free.size, k_c + free.size))
+        lhs[:k_c, :k_c] = n_c.T @ h_cc @ n_c
+        lhs[:k_c, k_c:] = n_c.T @ h_cf
+        lhs[k_c:, :k_c] = lhs[:k_c, k_c:].T
+        lhs[k_c:, k_c:] = gram[np.ix_(free, free)]
+        lhs[np.diag_indices_from(lhs)] += regularisation
+        rhs = np.concatenate([n_c.T @ b[c_idx], b[free]])
+        y = np.linalg.solve(lhs, rhs)
+        z = z0.copy()
+        z[c_idx] += n_c @ y[:k_c]
+        z[free] += y[k_c:]
         resid = np.abs(e_mat @ z - e_rhs)
         return Solution(
             points=z[: 3 * self.n_points].reshape(-1, 3),
             scalars=z[3 * self.n_points :],
             equality_residual=resid,
-            equation_tags=[r[2] for r in self._eq_rows],
+            equation_tags=list(self._eq.extra),
         )
