@@ -7,7 +7,15 @@ OCCT gets the same edges and radii through a ``Part::Fillet`` feature (per-edge 
 radii); "faces/poles" for OCCT counts the faces that are neither in the input nor cylinders/tori
 of the edge stripes, i.e. its corner patches.
 
+"corner (ms)" is the setback corner alone (``report["seconds"]`` of ``blend_vertex``, best run);
+"time (ms)" is the whole ``blend()`` call (edge blends, corner, rebuild).
+
 Run: .venv/bin/python benchmarks/bench_corners.py [--json out.json] [--repeats N]
+[--cases "box corner,apex n=6"] (labels as in the table, comma-separated; a name that is no
+label selects the labels starting with it, e.g. ``--cases apex`` for every regular apex).
+
+The machine's BLAS threads matter on a shared machine: with 2 OpenBLAS threads on 2 busy cores
+a 100 ms solve was measured at 450-600 ms; ``OPENBLAS_NUM_THREADS=1`` gives repeatable figures.
 """
 
 import json
@@ -106,6 +114,7 @@ def run_case(factory):
     # setback vertex blend (round a virtual vertex where the edges share none)
     engine = blend_virtual_vertex if "virtual vertex" in convexity else freecad_blend.blend
     best = None
+    corner_best = None
     result = None
     error = None
     for _ in range(REPEATS):
@@ -117,6 +126,8 @@ def run_case(factory):
             break
         sec = time.perf_counter() - start
         best = sec if best is None else min(best, sec)
+        corner_sec = next(v for k, v in result.report.vertices.items() if k != "virtual")["seconds"]
+        corner_best = corner_sec if corner_best is None else min(corner_best, corner_sec)
     if error is not None:
         row["setback"] = {"success": False, "error": error}
     else:
@@ -129,7 +140,7 @@ def run_case(factory):
             "faces": vrep["faces"]["transitional"] + vrep["faces"]["center"],
             "poles": vrep["poles"],
             "ms": 1e3 * best,
-            "corner_ms": 1e3 * vrep["seconds"],
+            "corner_ms": 1e3 * corner_best,
         }
     return row
 
@@ -141,9 +152,9 @@ def _fmt(v, spec):
 def table(rows):
     head = (
         "| case | edges | convexity | engine | success | max G1 (°) | max G0 (mm) | faces / poles "
-        "| time (ms) | ratio |"
+        "| corner (ms) | time (ms) | ratio |"
     )
-    lines = [head, "|" + "---|" * 10]
+    lines = [head, "|" + "---|" * 11]
     for r in rows:
         o, s = r["occt"], r["setback"]
         ratio = s.get("ms", 0) / o["ms"] if s.get("ms") and o.get("ms") else None
@@ -152,18 +163,35 @@ def table(rows):
             lines.append(
                 f"| {r['case']} | {r['edges']} | {r['convexity']} | {name} | "
                 f"{'yes' if d['success'] else 'no'} | {_fmt(d.get('g1'), '.2e')} | "
-                f"{_fmt(d.get('g0'), '.1e')} | {fp} | {_fmt(d.get('ms'), '.0f')} | "
+                f"{_fmt(d.get('g0'), '.1e')} | {fp} | {_fmt(d.get('corner_ms'), '.0f')} | "
+                f"{_fmt(d.get('ms'), '.0f')} | "
                 f"{_fmt(ratio, '.1f') if name == 'setback' else ''} |"
             )
     return "\n".join(lines)
+
+
+def select(factories, wanted):
+    """The factories whose case label is one of ``wanted`` (or starts with it), in suite order."""
+    labels = [f()[0] for f in factories]
+    out = []
+    for name in (w.strip() for w in wanted):
+        hits = [i for i, lab in enumerate(labels) if lab == name]
+        hits = hits or [i for i, lab in enumerate(labels) if lab.startswith(name)]
+        if not hits:
+            raise SystemExit(f"bench_corners: no case {name!r}; the cases are {', '.join(labels)}")
+        out.extend(i for i in hits if i not in out)
+    return [factories[i] for i in sorted(out)]
 
 
 def main(argv):
     global REPEATS
     if "--repeats" in argv:
         REPEATS = int(argv[argv.index("--repeats") + 1])
+    factories = list(cases.ALL)
+    if "--cases" in argv:
+        factories = select(factories, argv[argv.index("--cases") + 1].split(","))
     rows = []
-    for factory in cases.ALL:
+    for factory in factories:
         rows.append(run_case(factory))
         print(rows[-1]["case"], "done", file=sys.stderr)
     print(table(rows))

@@ -168,6 +168,8 @@ class SetbackCorner:
     seams: list = field(default_factory=list)
     #: the other solves tried (degrees, passes), best first by the sampled inner G1 angle
     alternatives: list = field(default_factory=list, repr=False)
+    #: measure_corner of this solve with its default sampling (filled when the solve is scored)
+    measured: dict = field(default_factory=dict, repr=False)
 
 
 def centre_gamma(n: int) -> float:
@@ -392,6 +394,7 @@ def _well_shaped(corner: SetbackCorner) -> bool:
 
 def _scored(corner: SetbackCorner, ends, faces, passes: int) -> SetbackCorner:
     measured = measure_corner(corner, ends, faces)
+    corner.measured = measured
     corner.report["g1_residual"] = _g1_worst(corner)
     corner.report["inner_angle"] = max(measured[k][1] for k in EXACT_SEAMS)
     corner.report["well_shaped"] = _well_shaped(corner)
@@ -941,6 +944,8 @@ def _foot_parameters(end: CornerEnd, points: np.ndarray) -> np.ndarray:
         r = pts - points
         step = np.sum(r * du, axis=1) / (np.sum(du * du, axis=1) + np.sum(r * ddu, axis=1))
         u = np.clip(u - step, 0.0, 1.0)
+        if np.abs(step).max() < 1e-15:  # converged: further steps move u by round-off only
+            break
     return u
 
 

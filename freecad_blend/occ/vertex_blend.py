@@ -225,7 +225,7 @@ def blend_vertex(
     built = None
     refused = []
     for candidate in [corner] + list(corner.alternatives):
-        measured = measure_corner(candidate, corner_ends, corner_faces)
+        measured = candidate.measured or measure_corner(candidate, corner_ends, corner_faces)
         worst_inner = max(measured[k][1] for k in INNER_SEAMS)
         worst_base = measured["transitional-base"][1]
         if worst_inner > MAX_INNER_ANGLE or worst_base > MAX_BASE_ANGLE:
