@@ -96,6 +96,30 @@ def basis_derivatives(
     return ders
 
 
+#: the evaluators' last (knots, parameters) -> (spans, basis derivatives), oldest first: sampling
+#: evaluates points and then normals at the same parameters, and many patches share knots
+_BASIS_CACHE: dict = {}
+_BASIS_CACHE_SIZE = 128
+
+
+def _cached_basis(knots: np.ndarray, degree: int, n_poles: int, t: np.ndarray, order: int):
+    """``find_span`` and ``basis_derivatives`` of at least first order, remembered.
+
+    Returns (spans (k,), derivatives (k, order + 1, degree + 1)); the arrays are shared, not to
+    be written to.
+    """
+    need = max(order, 1)
+    key = (degree, n_poles, need, knots.tobytes(), t.tobytes())
+    hit = _BASIS_CACHE.get(key)
+    if hit is None:
+        span = find_span(knots, degree, n_poles, t)
+        hit = (span, basis_derivatives(knots, degree, span, t, need))
+        if len(_BASIS_CACHE) >= _BASIS_CACHE_SIZE:
+            del _BASIS_CACHE[next(iter(_BASIS_CACHE))]
+        _BASIS_CACHE[key] = hit
+    return hit[0], hit[1][:, : order + 1]
+
+
 def basis_functions(knots: np.ndarray, degree: int, span: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Non-zero basis functions (The NURBS Book A2.2): (k, degree + 1) float64."""
     return basis_derivatives(knots, degree, span, t, 0)[:, 0, :]
@@ -207,8 +231,7 @@ class NurbsCurve:
     def _homogeneous_derivatives(self, t: np.ndarray, order: int) -> np.ndarray:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         n = self.poles.shape[0]
-        span = find_span(self.knots, self.degree, n, t)
-        ders = basis_derivatives(self.knots, self.degree, span, t, order)
+        span, ders = _cached_basis(self.knots, self.degree, n, t, order)
         idx = span[:, None] - self.degree + np.arange(self.degree + 1)[None, :]
         net = self._net()[idx]  # (k, p + 1, c)
         return np.matmul(ders, net)
@@ -358,10 +381,8 @@ class NurbsSurface:
         u, v = np.broadcast_arrays(u, v)
         nu, nv = self.poles.shape[:2]
         p, q = self.degree_u, self.degree_v
-        su = find_span(self.knots_u, p, nu, u)
-        sv = find_span(self.knots_v, q, nv, v)
-        du = basis_derivatives(self.knots_u, p, su, u, order)
-        dv = basis_derivatives(self.knots_v, q, sv, v, order)
+        su, du = _cached_basis(self.knots_u, p, nu, u, order)
+        sv, dv = _cached_basis(self.knots_v, q, nv, v, order)
         iu = su[:, None] - p + np.arange(p + 1)[None, :]
         iv = sv[:, None] - q + np.arange(q + 1)[None, :]
         net = self._net()[iu[:, :, None], iv[:, None, :]]  # (k, p+1, q+1, c)

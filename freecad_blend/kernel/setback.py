@@ -944,7 +944,7 @@ def _foot_parameters(end: CornerEnd, points: np.ndarray) -> np.ndarray:
         r = pts - points
         step = np.sum(r * du, axis=1) / (np.sum(du * du, axis=1) + np.sum(r * ddu, axis=1))
         u = np.clip(u - step, 0.0, 1.0)
-        if np.abs(step).max() < 1e-15:  # converged: further steps move u by round-off only
+        if np.abs(step).max() < 1e-12:  # converged (moves the foot by < 1e-11 mm)
             break
     return u
 

@@ -30,6 +30,14 @@ class PointExpr:
         self.const = np.zeros(3) if const is None else np.asarray(const, dtype=float).copy()
 
     @staticmethod
+    def _owned(terms: dict, const: np.ndarray) -> PointExpr:
+        """An expression taking ``terms`` and ``const`` as they are (fresh objects, no copies)."""
+        out = PointExpr.__new__(PointExpr)
+        out.terms = terms
+        out.const = const
+        return out
+
+    @staticmethod
     def fixed(point) -> PointExpr:
         return PointExpr(None, point)
 
@@ -38,27 +46,34 @@ class PointExpr:
         return not self.terms
 
     def __add__(self, other: PointExpr) -> PointExpr:
-        out = PointExpr(self.terms, self.const + other.const)
+        terms = dict(self.terms)
         for k, c in other.terms.items():
-            out.terms[k] = out.terms.get(k, 0.0) + c
-        return out
+            terms[k] = terms.get(k, 0.0) + c
+        return PointExpr._owned(terms, self.const + other.const)
 
     def __sub__(self, other: PointExpr) -> PointExpr:
-        return self + other * -1.0
+        terms = dict(self.terms)
+        for k, c in other.terms.items():
+            terms[k] = terms.get(k, 0.0) - c
+        return PointExpr._owned(terms, self.const - other.const)
 
     def __mul__(self, s: float) -> PointExpr:
-        return PointExpr({k: c * s for k, c in self.terms.items()}, self.const * s)
+        return PointExpr._owned({k: c * s for k, c in self.terms.items()}, self.const * s)
 
     __rmul__ = __mul__
 
 
 def combine(weights, exprs) -> PointExpr:
     """``sum_j weights[j] * exprs[j]`` for a 1-D sequence of weights."""
-    out = PointExpr()
+    terms: dict = {}
+    const = np.zeros(3)
     for w, e in zip(weights, exprs, strict=True):
         if w != 0.0:
-            out = out + e * float(w)
-    return out
+            w = float(w)
+            for k, c in e.terms.items():
+                terms[k] = terms.get(k, 0.0) + c * w
+            const = const + e.const * w
+    return PointExpr._owned(terms, const)
 
 
 def apply(matrix: np.ndarray, exprs: list[PointExpr]) -> list[PointExpr]:
@@ -74,10 +89,11 @@ class Solution:
     equation_tags: list
 
     def value(self, expr: PointExpr) -> np.ndarray:
-        out = expr.const.copy()
-        for k, c in expr.terms.items():
-            out += c * self.points[k]
-        return out
+        if not expr.terms:
+            return expr.const.copy()
+        keys = np.fromiter(expr.terms.keys(), dtype=np.int64, count=len(expr.terms))
+        coeffs = np.fromiter(expr.terms.values(), dtype=float, count=len(expr.terms))
+        return expr.const + coeffs @ self.points[keys]
 
     def residual_by_tag(self) -> dict:
         """Largest equality residual per tag (the tag names the vertex an equation belongs to)."""
@@ -93,6 +109,7 @@ class Solution:
 #: round-off into a random equation with an O(1) right-hand side
 CANCELLED_ROW = 1e-12
 #: singular values of the scaled equalities below this fraction of the largest count as zero
+#: (those of the corners fall into a gap: 1e-7 of the largest and above, then round-off at 1e-15)
 RANK_CUT = 1e-11
 
 

@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass, field
 
 import FreeCAD  # noqa: F401  (FreeCAD must be imported before Part)
+import numpy as np
 import Part
 
 from freecad_blend.errors import BlendError
@@ -287,35 +288,39 @@ def _base_faces(solid, roles):
 
 
 def _classify(solid, roles):
-    """Map every face of ``solid`` to its role by its underlying surface."""
+    """Map every face of ``solid`` to its role by its underlying surface (same B-spline poles)."""
     out = {"edge_blend": [], "base": [], "transitional": [], "center": []}
     sources = []
     for role in ("edge_blend", "transitional", "center"):
         for f in roles.get(role, []):
-            sources.append((role, f.Surface))
+            key = _surface_key(f.Surface)
+            if key is not None:
+                sources.append((role, key))
     for f in solid.Faces:
+        key = _surface_key(f.Surface)
         role = "base"
-        for r, surf in sources:
-            if f.Surface.isSame(surf) if hasattr(f.Surface, "isSame") else False:
-                role = r
-                break
-        else:
-            for r, src in ((r, s) for r, s in sources):
-                if _same_surface(f.Surface, src):
-                    role = r
-                    break
+        if key is not None:
+            role = next((r for r, k in sources if _same_key(key, k)), "base")
         out[role].append(f)
     return out
 
 
-def _same_surface(a, b):
-    if type(a) is not type(b) or not isinstance(a, Part.BSplineSurface):
-        return False
-    if a.NbUPoles != b.NbUPoles or a.NbVPoles != b.NbVPoles:
-        return False
-    pa, pb = a.getPoles(), b.getPoles()
-    return all(
-        (pa[i][j] - pb[i][j]).Length < 1e-9
-        for i in range(len(pa))
-        for j in (0, len(pa[0]) // 2, len(pa[0]) - 1)
+def _surface_key(surface):
+    """A B-spline surface's pole counts and its poles in the first, middle and last columns
+    ((nu, 3, 3) array), read once; None for any other surface (never a role's)."""
+    if not isinstance(surface, Part.BSplineSurface):
+        return None
+    poles = surface.getPoles()
+    nv = len(poles[0])
+    cols = (0, nv // 2, nv - 1)
+    return (
+        surface.NbUPoles,
+        surface.NbVPoles,
+        np.array([[tuple(row[j]) for j in cols] for row in poles], dtype=float),
     )
+
+
+def _same_key(a, b) -> bool:
+    if a[0] != b[0] or a[1] != b[1]:
+        return False
+    return bool(np.linalg.norm(a[2] - b[2], axis=-1).max() < 1e-9)
