@@ -24,7 +24,6 @@ from freecad_blend.occ import parts  # noqa: E402
 pytestmark = pytest.mark.freecad
 
 RADIUS = 2.0
-
 _CACHE = {}
 
 
@@ -49,8 +48,8 @@ def test_lever_all_is_one_valid_solid_inside_the_part():
 
 
 def test_lever_all_seams_meet_issue_5():
-    """Every smooth seam of the solid by role (the pointed end's corners were the hard ones:
-    0.0109 deg on Vertex7's centre-centre seam before the D seams' gamma was pinned at C)."""
+    # was a strict xfail at 0.0109 deg (one centre-centre seam); the joint solve's round-off fix
+    # (setback_linear.solve) brings every corner seam to <= 1e-9 deg
     _, result = _lever_all()
     checks.assert_seams(result)
 
