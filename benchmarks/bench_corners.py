@@ -8,6 +8,8 @@ radii); "faces/poles" for OCCT counts the faces that are neither in the input no
 of the edge stripes, i.e. its corner patches.
 
 Run: .venv/bin/python benchmarks/bench_corners.py [--json out.json] [--repeats N]
+[--cases TEXT[,TEXT...]] (only the cases whose label contains one of the texts, e.g.
+``--cases cone,sphere,B-spline`` for the curved base faces of ``vertex_blend_curved_cases``)
 """
 
 import json
@@ -23,12 +25,15 @@ sys.path.append("/usr/lib/freecad-python3/lib")
 import FreeCAD  # noqa: E402
 import Part  # noqa: E402, F401
 import vertex_blend_cases as cases  # noqa: E402
+import vertex_blend_curved_cases as curved_cases  # noqa: E402
 
 import freecad_blend  # noqa: E402
 from freecad_blend.errors import BlendError  # noqa: E402
 from freecad_blend.occ.vertex_blend import blend_virtual_vertex  # noqa: E402
 
 REPEATS = 3
+#: the corner suite: the planar cases, then the curved base faces
+CASES = list(cases.ALL) + list(curved_cases.ALL)
 
 
 def _valid(shape):
@@ -162,8 +167,13 @@ def main(argv):
     global REPEATS
     if "--repeats" in argv:
         REPEATS = int(argv[argv.index("--repeats") + 1])
+    wanted = None
+    if "--cases" in argv:
+        wanted = [w.strip() for w in argv[argv.index("--cases") + 1].split(",") if w.strip()]
     rows = []
-    for factory in cases.ALL:
+    for factory in CASES:
+        if wanted is not None and not any(w in factory()[0] for w in wanted):
+            continue
         rows.append(run_case(factory))
         print(rows[-1]["case"], "done", file=sys.stderr)
     print(table(rows))

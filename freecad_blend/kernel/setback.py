@@ -102,8 +102,13 @@ SPRING_DEGREE = 5
 GAMMA_DEGREE = 3
 #: weight of the soft G1 equations at the base points, relative to the fairness energy
 M_WEIGHT = 1e6
-#: knots added across the transitional surfaces next to curved base faces
-CURVED_EXTRA_KNOTS = (0.2, 0.4, 0.6, 0.8, 0.9, 0.95, 0.98)
+#: knots added across the transitional surfaces next to curved base faces. Empty since the IB
+#: curves osculate the base surface at the base points (step 3): with (0.2, 0.4, 0.6, 0.8, 0.9,
+#: 0.95, 0.98), tuned for the cylinder before that, the short spans next to the IB row let the
+#: base-tangency samples pull T_i's twist at m_i away from the base's (measured: sphere octant
+#: transitional-centre 4.6 deg with them, 8.7e-3 deg without; sphere corner 1.2 deg / 8e-4 deg;
+#: cylinder unchanged at 4.5e-5 deg, transitional-base 1.7e-3 / 2.5e-3 deg)
+CURVED_EXTRA_KNOTS: tuple = ()
 #: most alternating passes on the centre subdivision curves after the first joint solve
 D_PASSES = 4
 
@@ -307,6 +312,32 @@ def _is_flat(face: CornerFace, curve: NurbsCurve) -> bool:
 
 def _plane_project(point, origin, normal):
     return point - np.dot(point - origin, normal) * normal
+
+
+#: step (mm) of the central differences of the base normal in :func:`_second_form`
+FORM_STEP = 1e-3
+
+
+def _second_form(face: CornerFace, point, normal, a, b) -> float:
+    """The base surface's second fundamental form II(a, b) = -dN(a) . b at ``point`` (mm^-1 mm^2).
+
+    ``a``, ``b`` are tangent vectors at ``point`` (on the surface, unit normal ``normal`` from the
+    face's projector); dN is taken by central differences of the projector's normals (step
+    ``FORM_STEP`` along the unit directions), symmetrised. Zero on a plane. A curve on the surface
+    through ``point`` with velocity a has c'' . N = II(a, a).
+    """
+    a = _in_plane(np.asarray(a, dtype=float), normal)
+    b = _in_plane(np.asarray(b, dtype=float), normal)
+    la, lb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    if la == 0.0 or lb == 0.0:
+        return 0.0
+    h = FORM_STEP
+    probe = np.array([point + h * a / la, point - h * a / la, point + h * b / lb, point - h * b / lb])
+    _, nrm = face.project(probe)
+    nrm = nrm * np.sign(nrm @ normal)[:, None]  # normals of one orientation
+    dn_a = (nrm[0] - nrm[1]) / (2.0 * h) * la
+    dn_b = (nrm[2] - nrm[3]) / (2.0 * h) * lb
+    return -0.5 * float(dn_a @ b + dn_b @ a)
 
 
 def build_corner(
@@ -549,8 +580,21 @@ def _build_corner_once(
             [m_pts[i], m_pts[i] + nu[i] * f_dir[i] / 3, m_pts[k] - mu[k] * e_dir[k] / 3, m_pts[k]]
         )
         ctrl = bezier.elevate(cubic, p)
-        ctrl[2] = _plane_project(ctrl[2], m_pts[i], m_norm[i])
-        ctrl[p - 2] = _plane_project(ctrl[p - 2], m_pts[k], m_norm[k])
+        # second derivative at the base points: on a plane the third control points lie in the
+        # base plane; on a curved face IB_i osculates the base surface at m_i and m_{i+1}
+        # (IB'' . N = II(IB', IB')), which makes the second-order data of T_{i-1}, Q_i and T_i at
+        # m_i one surface's (the base's): their G1 conditions at m_i are then compatible
+        # (with the third control points in the tangent plane they ask II(f, sigma) / mu =
+        # II(e, sigma) / nu of the base, measured as 1.5 mm residuals on a cone corner)
+        for c_idx, end_pt, nrm_end, d_end_ib in (
+            (2, m_pts[i], m_norm[i], p * (ctrl[1] - ctrl[0])),
+            (p - 2, m_pts[k], m_norm[k], p * (ctrl[p] - ctrl[p - 1])),
+        ):
+            face = faces[i] if c_idx == 2 else faces[k]
+            kappa = _second_form(face, end_pt, nrm_end, d_end_ib, d_end_ib)
+            ctrl[c_idx] = _plane_project(ctrl[c_idx], end_pt, nrm_end) + (
+                kappa / (p * (p - 1))
+            ) * nrm_end
         ib.append(ctrl)
     ib_halves = [bezier.split(c, 0.5) for c in ib]
     x_pts = np.array([c[-1] for c, _ in ib_halves])
@@ -700,8 +744,15 @@ def _build_corner_once(
                     col.append(lp.point(guess[s, t]))
             grid.append(col)
         if seed_twist:
-            # the seed's twist correction at the base point: C11 - m = (e1 - m) + (e4 - m)
-            lp.vector_equation(grid[1][1] - grid[1][0] - grid[0][1] + grid[0][0], tag=("m", i))
+            # the seed's twist correction at the base point: C11 - m = (e1 - m) + (e4 - m); on a
+            # curved face the twist's normal part is the base's II(Q_s, Q_t) / p^2 (Q_i osculates
+            # the base at m_i like the IB curves, see step 3)
+            q_s = p * (bottom[1] - bottom[0])
+            q_t = p * (left[1] - left[0])
+            twist = _second_form(faces[i], m_pts[i], m_norm[i], q_s, q_t) / p**2 * m_norm[i]
+            lp.vector_equation(
+                grid[1][1] - grid[1][0] - grid[0][1] + grid[0][0] - fix(twist), tag=("m", i)
+            )
         q_grids.append(grid)
 
     g = GAMMA_DEGREE
