@@ -332,7 +332,8 @@ def _second_form(face: CornerFace, point, normal, a, b) -> float:
     if la == 0.0 or lb == 0.0:
         return 0.0
     h = FORM_STEP
-    probe = np.array([point + h * a / la, point - h * a / la, point + h * b / lb, point - h * b / lb])
+    da, db = h * a / la, h * b / lb
+    probe = np.array([point + da, point - da, point + db, point - db])
     _, nrm = face.project(probe)
     nrm = nrm * np.sign(nrm @ normal)[:, None]  # normals of one orientation
     dn_a = (nrm[0] - nrm[1]) / (2.0 * h) * la
@@ -592,9 +593,9 @@ def _build_corner_once(
         ):
             face = faces[i] if c_idx == 2 else faces[k]
             kappa = _second_form(face, end_pt, nrm_end, d_end_ib, d_end_ib)
-            ctrl[c_idx] = _plane_project(ctrl[c_idx], end_pt, nrm_end) + (
-                kappa / (p * (p - 1))
-            ) * nrm_end
+            ctrl[c_idx] = (
+                _plane_project(ctrl[c_idx], end_pt, nrm_end) + (kappa / (p * (p - 1))) * nrm_end
+            )
         ib.append(ctrl)
     ib_halves = [bezier.split(c, 0.5) for c in ib]
     x_pts = np.array([c[-1] for c, _ in ib_halves])

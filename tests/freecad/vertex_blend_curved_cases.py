@@ -15,9 +15,11 @@ V = FreeCAD.Vector
 
 def cone_corner():
     """A quarter frustum (radius 15 at the bottom, 10 at the top): the corner at the top of its
-    straight side, where the cone meets the top plane and the side plane."""
+    straight side, where the cone meets the top plane and the side plane. Sixth element: the
+    setback (5 mm; at the default 3 mm the spring on the cone runs almost along one internal
+    boundary direction and the corner is refused)."""
     shape = Part.makeCone(15, 10, 20, V(0, 0, 0), V(0, 0, 1), 90)
-    return "cone face", shape, edges_at(shape, V(10, 0, 20)), 2.0, "3 convex"
+    return "cone face (setback 5)", shape, edges_at(shape, V(10, 0, 20)), 2.0, "3 convex", 5.0
 
 
 def cone_hole_corner():
@@ -30,12 +32,18 @@ def cone_hole_corner():
 
 
 def sphere_corner():
-    """A 30 mm cube cut by a sphere (radius 45 round the origin) at its far corner: the vertex
-    where the sphere meets two side planes."""
+    """A 30 x 30 block with a spherical dome (radius 60) for its top face: the corner where the
+    sphere meets two side planes."""
     box = Part.makeBox(30, 30, 30)
-    ball = Part.makeSphere(45, V(0, 0, 0))
+    # poles along x and the parametric seam below the centre, both outside the block
+    ball = Part.makeSphere(60, V(0, 0, 0))
+    ball.rotate(V(0, 0, 0), V(0, 1, 0), 90)
+    ball.translate(V(15, 15, 20 - 60))
     shape = box.common(ball).Solids[0]
-    return "sphere face", shape, edges_at(shape, V(30, 30, 15)), 2.0, "3 convex"
+    top = next(
+        v.Point for v in shape.Vertexes if v.Point.x > 29.9 and v.Point.y > 29.9 and v.Point.z > 1
+    )
+    return "sphere face", shape, edges_at(shape, top), 2.0, "3 convex"
 
 
 def sphere_octant():
