@@ -100,6 +100,13 @@ __all__ = [
 SPRING_DEGREE = 5
 #: degree of the scalar function gamma(t) of the G1 condition along every internal seam
 GAMMA_DEGREE = 3
+#: gamma's degree at a corner with a curved base face. There the transitional surfaces turn with
+#: the base along the springs and gamma on a T-Q seam runs from 1 at m_i to a value away from 0
+#: at x_i; a cubic cannot also meet the seam's interior equations, which the solve then pays for
+#: at the base points (measured at setback 3, r = 2: B-spline top corner 0.62 deg inner /
+#: 0.89 deg base with a cubic, 1.2e-4 / 7.7e-4 deg with a quartic; cone corner 2.1 / 2.1 deg
+#: against 4.8e-4 / 1.4e-3 deg; degree 5 gives the same as 4)
+CURVED_GAMMA_DEGREE = 4
 #: weight of the soft G1 equations at the base points, relative to the fairness energy
 M_WEIGHT = 1e6
 #: knots added across the transitional surfaces next to curved base faces. Empty since the IB
@@ -756,7 +763,8 @@ def _build_corner_once(
             )
         q_grids.append(grid)
 
-    g = GAMMA_DEGREE
+    curved = not all(_is_flat(faces[i], springs[i].curve) for i in range(n))
+    g = CURVED_GAMMA_DEGREE if curved else GAMMA_DEGREE
     elev = bezier.elevation_matrix(p, p + g - 1)
     prod = bezier.product_matrix(g, p - 1)
     gammas = []

@@ -66,11 +66,28 @@ def _split_edge(edge, points, removed_vertex_points, tol):
     curve = edge.Curve
     t0, t1 = edge.FirstParameter, edge.LastParameter
     params = sorted(float(edge.Curve.parameter(vec(p))) for p in points)
-    if edge.isClosed():
-        period = t1 - t0
+    # a periodic curve (circle, ellipse) returns parameters in its base period, which an edge
+    # across the origin (e.g. [6.02, 6.54] on a circle) does not contain: bring them into
+    # [t0, t0 + period) (measured: the cut of a sphere-plane arc at a blend's end was dropped and
+    # the end face's new boundary did not close)
+    period = t1 - t0 if edge.isClosed() else None
+    if period is None and curve.isPeriodic():
+        period = float(curve.period())
+    if period is not None:
         params = sorted(t0 + ((t - t0) % period) for t in params)
     params = [t for t in params if t0 + 1e-12 < t < t1 - 1e-12]
     knots = [t0] + params + [t1]
+    # the cut points come from the blends' contact curves, which lie within the blend fit's
+    # tolerance of the face, so off this edge's curve by up to that much (measured: 1.4e-7 mm on
+    # a cone's bottom circle, above the 1e-7 vertex tolerance, so the end face's boundary did
+    # not close): the pieces carry that distance as their tolerance
+    off = max(
+        (
+            float(np.linalg.norm(arr(curve.value(curve.parameter(vec(p)))) - np.asarray(p)))
+            for p in points
+        ),
+        default=0.0,
+    )
     pieces = []
     for a, b in zip(knots[:-1], knots[1:], strict=True):
         if b - a <= 1e-12:
@@ -81,8 +98,8 @@ def _split_edge(edge, points, removed_vertex_points, tol):
         piece = Part.Edge(curve, a, b)
         # the piece keeps the input edge's tolerance: its curve may lie off the faces (and the
         # cut points off the curve) by up to that much (an offset shape's edges carry 1e-3 mm)
-        if edge.Tolerance > piece.Tolerance:
-            piece.fixTolerance(edge.Tolerance)
+        if max(edge.Tolerance, 2.0 * off) > piece.Tolerance:
+            piece.fixTolerance(max(edge.Tolerance, 2.0 * off))
         pieces.append(piece)
     return pieces
 

@@ -32,8 +32,12 @@ from freecad_blend.kernel.setback import (
     build_corner,
     measure_corner,
 )
-from freecad_blend.kernel.setback_analytic import plane_projector
-from freecad_blend.occ.convert import to_part_curve, to_part_surface
+from freecad_blend.kernel.setback_analytic import (
+    cylinder_projector,
+    plane_projector,
+    sphere_projector,
+)
+from freecad_blend.occ.convert import from_part_surface, to_part_curve, to_part_surface
 
 log = logging.getLogger(__name__)
 
@@ -84,12 +88,118 @@ def _face(shape, name: str):
         raise BlendError(f"{name}: no such face in the shape", place=name) from None
 
 
+def _cone_projector(apex, axis, semi_angle):
+    """Closest point and unit normal on the (one-nappe, infinite) cone with ``apex``, unit
+    ``axis`` and ``semi_angle`` (rad, OCCT's sign: negative when the radius shrinks along the
+    axis from the reference circle towards the apex side)."""
+    apex = np.asarray(apex, dtype=float)
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    # generator direction in (axial, radial) coordinates from the apex: the radius grows along
+    # sign(semi_angle) * axis
+    along = np.array([np.cos(semi_angle), abs(np.sin(semi_angle))])
+    if semi_angle < 0.0:
+        along[0] = -along[0]
+    across = np.array([-along[1], along[0]])
+
+    def project(points):
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        d = points - apex
+        h = d @ axis
+        radial = d - np.outer(h, axis)
+        rho = np.linalg.norm(radial, axis=1)
+        e_r = radial / np.maximum(rho, 1e-300)[:, None]
+        t = h * along[0] + rho * along[1]
+        closest = apex + np.outer(t * along[0], axis) + (t * along[1])[:, None] * e_r
+        normal = np.outer(np.full_like(t, across[0]), axis) + across[1] * e_r
+        if across[1] < 0.0:
+            normal = -normal  # outward (away from the axis)
+        return closest, normal
+
+    return project
+
+
+#: Newton steps of the closest-point search on spline surfaces; the start is the nearest of a
+#: SPLINE_GRID x SPLINE_GRID net of surface points over the face's parameter range
+SPLINE_NEWTON = 12
+SPLINE_GRID = 24
+
+
+def _spline_projector(face):
+    """Closest point and normal on a B-spline surface, vectorised: nearest grid point, then Newton
+    on (S(u, v) - p) . S_u = (S(u, v) - p) . S_v = 0 with the kernel's NURBS evaluation; points
+    where Newton leaves the parameter range or does not settle go through ``surf.parameter``.
+    About 40x fewer OCCT calls than one ``parameter`` per point (measured 0.9 ms each on the
+    B-spline corner's top face)."""
+    surf = face.Surface
+    nurbs = from_part_surface(surf)
+    u0, u1, v0, v1 = surf.bounds()
+    fu0, fu1, fv0, fv1 = face.ParameterRange
+    gu = np.linspace(fu0, fu1, SPLINE_GRID)
+    gv = np.linspace(fv0, fv1, SPLINE_GRID)
+    uu, vv = (a.ravel() for a in np.meshgrid(gu, gv, indexing="ij"))
+    net = nurbs.evaluate(uu, vv)
+
+    def project(points):
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        d2 = np.sum((points[:, None, :] - net[None, :, :]) ** 2, axis=2)
+        pick = np.argmin(d2, axis=1)
+        u, v = uu[pick].copy(), vv[pick].copy()
+        for _ in range(SPLINE_NEWTON):
+            der = nurbs.derivatives(u, v, 2)
+            r = der[:, 0, 0] - points
+            su, sv = der[:, 1, 0], der[:, 0, 1]
+            suu, suv, svv = der[:, 2, 0], der[:, 1, 1], der[:, 0, 2]
+            f = np.stack([np.sum(r * su, axis=1), np.sum(r * sv, axis=1)], axis=1)
+            a = np.sum(su * su, axis=1) + np.sum(r * suu, axis=1)
+            b = np.sum(su * sv, axis=1) + np.sum(r * suv, axis=1)
+            c = np.sum(sv * sv, axis=1) + np.sum(r * svv, axis=1)
+            det = a * c - b * b
+            det = np.where(np.abs(det) < 1e-300, 1e-300, det)
+            du = (c * f[:, 0] - b * f[:, 1]) / det
+            dv = (a * f[:, 1] - b * f[:, 0]) / det
+            u = np.clip(u - du, u0, u1)
+            v = np.clip(v - dv, v0, v1)
+        der = nurbs.derivatives(u, v, 1)
+        closest = der[:, 0, 0]
+        normal = np.cross(der[:, 1, 0], der[:, 0, 1])
+        length = np.linalg.norm(normal, axis=1)
+        r = points - closest
+        # settled: the offset is along the normal (to 1e-9 of the distance, or 1e-12 mm)
+        tangential = np.linalg.norm(np.cross(r, normal), axis=1) / np.maximum(length, 1e-300)
+        bad = (length < 1e-12) | (tangential > 1e-9 * np.linalg.norm(r, axis=1) + 1e-12)
+        normal = normal / np.maximum(length, 1e-300)[:, None]
+        for k in np.flatnonzero(bad):
+            pu, pv = surf.parameter(FreeCAD.Vector(*points[k]))
+            q = surf.value(pu, pv)
+            nn = surf.normal(pu, pv)
+            closest[k] = (q.x, q.y, q.z)
+            normal[k] = (nn.x, nn.y, nn.z)
+        return closest, normal
+
+    return project
+
+
 def _projector(face):
-    """Closest point and unit normal on the (untrimmed) surface of ``face``."""
+    """Closest point and unit normal on the (untrimmed) surface of ``face``, as a vectorised
+    callable (k, 3) -> ((k, 3), (k, 3)).
+
+    Planes, cylinders, cones and spheres are projected in closed form (exact, no parameters, so
+    periodic seams play no part; the normals of one surface have one orientation); B-spline
+    surfaces by a vectorised Newton search (:func:`_spline_projector`); any other surface point
+    by point through OCCT's ``parameter``.
+    """
     surf = face.Surface
     if isinstance(surf, Part.Plane):
         n = surf.Axis
         return plane_projector(np.array(surf.Position), np.array([n.x, n.y, n.z]))
+    if isinstance(surf, Part.Cylinder):
+        return cylinder_projector(np.array(surf.Center), np.array(surf.Axis), float(surf.Radius))
+    if isinstance(surf, Part.Sphere):
+        return sphere_projector(np.array(surf.Center), float(surf.Radius))
+    if isinstance(surf, Part.Cone):
+        return _cone_projector(np.array(surf.Apex), np.array(surf.Axis), float(surf.SemiAngle))
+    if isinstance(surf, Part.BSplineSurface) and not (surf.isUPeriodic() or surf.isVPeriodic()):
+        return _spline_projector(face)
 
     def project(points):
         points = np.atleast_2d(np.asarray(points, dtype=float))
@@ -272,6 +382,8 @@ def blend_vertex(
         spring_edges.setdefault(name, []).extend([curve.toShape(0.0, 0.5), curve.toShape(0.5, 1.0)])
     report = dict(corner.report)
     report["vertex"] = vertex_name
+    # the base faces in the corner's cyclic order (spring i, knots_inserted[i] lie on face i)
+    report["base_faces"] = list(face_names)
     report["faces"] = {"transitional": len(transitional), "center": len(center)}
     report["poles"] = int(
         sum(s.poles.shape[0] * s.poles.shape[1] for s in corner.transitional + corner.center)

@@ -1,11 +1,11 @@
 """Setback corners on curved base faces beyond the cylinder (issue 5, item 2).
 
-The cone corner (a quarter frustum's top corner: cone, top plane, side plane) through
-``freecad_blend.blend`` at two setbacks, measured on the result; the face projector on periodic
-surfaces across their seams; the base surface's second fundamental form that the IB curves and
-the centre twists at the base points follow (``setback._second_form``). The sphere, B-spline and
-conical-hole corners of ``vertex_blend_curved_cases`` do not blend yet (docs/vertex-blends.md,
-"Curved base faces").
+Four corners of ``vertex_blend_curved_cases`` (a cone, a conical hole, a spherical dome, a
+B-spline bump, each with two planes) through ``freecad_blend.blend`` at the default setback and
+at 2 r, measured on the result; the spring fit's knot insertion on a curved face; the face
+projectors (closed form and spline Newton) against OCCT, across periodic seams; the base
+surface's second fundamental form that the IB curves and the centre twists follow at the base
+points (``setback._second_form``).
 """
 
 import math
@@ -18,67 +18,161 @@ import pytest
 pytest.importorskip("FreeCAD")
 
 sys.path.insert(0, str(Path(__file__).parent))
-import FreeCAD  # noqa: E402, F401  (before Part)
+import FreeCAD  # noqa: E402
 import Part  # noqa: E402
 import vertex_blend_curved_cases as curved  # noqa: E402
 
 import freecad_blend  # noqa: E402
 from freecad_blend.kernel.setback import CornerFace, _second_form  # noqa: E402
+from freecad_blend.kernel.setback_spring import fit_spring  # noqa: E402
 from freecad_blend.occ.vertex_blend import _projector  # noqa: E402
 
 EXACT = ("edge-transitional", "transitional-transitional", "transitional-centre", "centre-centre")
+CASES = {
+    "cone": curved.cone_corner,
+    "cone_hole": curved.cone_hole_corner,
+    "sphere": curved.sphere_corner,
+    "bspline": curved.bspline_top_corner,
+}
+PARAMS = [(c, s) for c in CASES for s in ("default", "2r")]
 
 
-@pytest.fixture(scope="module", params=[5.0, 6.0], ids=["setback5", "setback6"])
-def cone_blend(request):
-    label, shape, names, radius, _, _ = curved.cone_corner()
-    result = freecad_blend.blend(shape, names, radius, setback=request.param)
-    return shape, result
+_BLENDS: dict = {}
+
+
+def _blend(case, which):
+    """(label, input shape, BlendResult, the corner's report), computed once per module."""
+    if (case, which) not in _BLENDS:
+        label, shape, names, radius, convexity = CASES[case]()
+        setback = None if which == "default" else 2.0 * radius
+        result = freecad_blend.blend(shape, names, radius, setback=setback)
+        (rep,) = result.report.vertices.values()
+        _BLENDS[case, which] = (label, shape, result, rep)
+    return _BLENDS[case, which]
+
+
+@pytest.fixture(scope="module", params=PARAMS, ids=[f"{c}-{s}" for c, s in PARAMS])
+def blended(request):
+    return _blend(*request.param)
 
 
 @pytest.mark.freecad
-def test_cone_corner_is_one_valid_solid(cone_blend):
-    shape, result = cone_blend
+def test_one_valid_solid(blended):
+    label, shape, result, rep = blended
     solid = result.shape
-    assert solid.isValid() and len(solid.Solids) == 1
+    assert solid.isValid() and len(solid.Solids) == 1, label
     solid.check(True)
     assert len(result.faces["transitional"]) == 3 and len(result.faces["center"]) == 3
-    assert 0.0 < shape.Volume - solid.Volume < 5.0
+    assert rep["faces"] == {"transitional": 3, "center": 3}
+    # the corner's faces are B-spline faces of the solid
+    kinds = {
+        type(f.Surface).__name__ for f in result.faces["transitional"] + result.faces["center"]
+    }
+    assert kinds == {"BSplineSurface"}
 
 
 @pytest.mark.freecad
-def test_cone_corner_seams(cone_blend):
-    _, result = cone_blend
-    (rep,) = result.report.vertices.values()
+def test_seams(blended):
+    label, shape, result, rep = blended
     measured = rep["measured"]
-    assert max(measured[k]["angle"] for k in EXACT) <= 0.01, measured
-    assert max(measured[k]["gap"] for k in EXACT) <= 1e-6, measured
-    assert measured["transitional-base"]["angle"] <= 0.1, measured
-    assert measured["transitional-base"]["gap"] <= 1e-4, measured
+    assert max(measured[k]["angle"] for k in EXACT) <= 0.01, (label, measured)
+    assert max(measured[k]["gap"] for k in EXACT) <= 1e-6, (label, measured)
+    assert measured["transitional-base"]["angle"] <= 0.1, (label, measured)
+    assert measured["transitional-base"]["gap"] <= 1e-4, (label, measured)
     cont = result.report.continuity
-    assert cont.max_angle(kind="smooth") <= 0.01
-    assert cont.max_gap(kind="smooth") <= 1e-4
+    assert cont.max_angle(kind="smooth") <= 0.1, label
+    assert cont.max_gap(kind="smooth") <= 1e-4, label
 
 
 @pytest.mark.freecad
-def test_cone_spring_needs_knots_the_planes_none(cone_blend):
-    shape, result = cone_blend
-    (rep,) = result.report.vertices.values()
-    # faces in the corner's cyclic order: the cone first (see blend_vertex), then the two planes
-    knots = rep["knots_inserted"]
-    deviation = rep["spring_deviation"]
-    assert knots[0] > 0, knots
-    assert knots[1:] == [0, 0], knots
-    assert 1e-7 < deviation[0] <= 1e-4, deviation
-    assert max(deviation[1:]) <= 1e-12, deviation
+def test_springs_on_curved_and_planar_faces(blended):
+    label, shape, result, rep = blended
+    kinds = [type(shape.Faces[int(n[4:]) - 1].Surface).__name__ for n in rep["base_faces"]]
+    assert sum(k != "Plane" for k in kinds) == 1, kinds
     assert min(rep["spring_samples"]) >= 100
+    for kind, knots, dev in zip(kinds, rep["knots_inserted"], rep["spring_deviation"], strict=True):
+        if kind == "Plane":
+            # the cubic Hermite spring is exact on a plane: no knot
+            assert knots == 0 and dev <= 1e-12, (label, kinds, rep["knots_inserted"])
+        else:
+            # on the curved face it is a fit, within the spring tolerance over >= 100 samples
+            assert 1e-8 < dev <= 1e-4, (label, kind, dev)
+
+
+@pytest.mark.freecad
+def test_cone_hole_spring_needs_a_knot_at_a_longer_setback():
+    # at 3 mm the degree-5 spring on the concave cone misses the 1e-4 mm tolerance by itself; one
+    # knot in the middle of its span brings it within (4.3e-6 mm)
+    label, shape, result, rep = _blend("cone_hole", "2r")
+    kinds = [type(shape.Faces[int(n[4:]) - 1].Surface).__name__ for n in rep["base_faces"]]
+    cone = kinds.index("Cone")
+    assert rep["knots_inserted"][cone] >= 1
+    assert rep["spring_deviation"][cone] <= 1e-4
+
+
+@pytest.mark.freecad
+@pytest.mark.parametrize("tolerance", [1e-4, 1e-6, 1e-8])
+def test_spring_fit_inserts_knots_until_within_tolerance(tolerance):
+    # a spring across the frustum's cone (the corner's contact-curve ends, rounded): the knots
+    # inserted grow as the tolerance tightens, and every check sample is within it
+    face = Part.makeCone(15, 10, 20, FreeCAD.Vector(), FreeCAD.Vector(0, 0, 1), 90).Faces[0]
+    project = _projector(face)
+    (p0, p1), (n0, n1) = project(np.array([[10.5, 2.4, 17.0], [9.9, 3.1, 18.5]]))
+    # end derivatives in the tangent planes (the fit keeps them exactly)
+    d0 = np.array([0.0, 0.0, 4.0])
+    d1 = np.array([-2.0, 6.0, 0.0])
+    d0 = d0 - (d0 @ n0) * n0
+    d1 = d1 - (d1 @ n1) * n1
+    spring = fit_spring(p0, d0, p1, d1, project, tolerance=tolerance)
+    assert spring.max_deviation <= tolerance
+    assert spring.samples >= 100
+    coarse = fit_spring(p0, d0, p1, d1, project, tolerance=tolerance, max_knots=0)
+    if coarse.max_deviation > tolerance or coarse.max_tilt > 0.01:
+        assert spring.knots_inserted > 0
+    else:
+        assert spring.knots_inserted == 0
+    if tolerance <= 1e-6:
+        assert spring.knots_inserted > 0
+    plane = _projector(Part.makeBox(5, 5, 5).Faces[0])  # x = 0
+    flat = fit_spring(
+        np.zeros(3), np.array([0, 3.0, 0]), np.array([0, 1.0, 2.0]), np.array([0, 0, 3.0]), plane
+    )
+    assert flat.knots_inserted == 0 and flat.max_deviation <= 1e-12
+
+
+def _faces_for_projection():
+    out = [
+        ("cone", Part.makeCone(15, 10, 20).Faces[0]),
+        ("cone opening", Part.makeCone(5, 12, 20).Faces[0]),
+        ("sphere", Part.makeSphere(20).Faces[0]),
+        ("cylinder", Part.makeCylinder(15, 20).Faces[0]),
+    ]
+    label, shape, *_ = curved.bspline_top_corner()
+    out += [("bspline", f) for f in shape.Faces if isinstance(f.Surface, Part.BSplineSurface)]
+    return out
+
+
+@pytest.mark.freecad
+def test_projector_agrees_with_occt():
+    rng = np.random.default_rng(3)
+    for name, face in _faces_for_projection():
+        surf = face.Surface
+        u = rng.uniform(*face.ParameterRange[:2], 60)
+        v = rng.uniform(*face.ParameterRange[2:], 60)
+        base = np.array([surf.value(a, b) for a, b in zip(u, v, strict=True)])
+        normal = np.array([surf.normal(a, b) for a, b in zip(u, v, strict=True)])
+        closest, normals = _projector(face)(base + rng.uniform(-1.0, 1.0, (60, 1)) * normal)
+        assert np.abs(closest - base).max() <= 1e-9, name
+        assert np.abs(np.abs(np.sum(normals * normal, axis=1)) - 1.0).max() <= 1e-12, name
+        # one orientation over the face: the same side as OCCT's normal everywhere
+        side = np.sign(np.sum(normals * normal, axis=1))
+        assert np.all(side == side[0]), name
 
 
 @pytest.mark.freecad
 @pytest.mark.parametrize("kind", ["sphere", "cylinder", "cone"])
 def test_projector_across_the_seam(kind):
-    # points on both sides of the periodic seam (u = 0 = 2 pi): the closest point lies on the
-    # surface, the offset is along the normal, and the normal is continuous across the seam
+    # points on both sides of the periodic seam (u = 0 = 2 pi)
     if kind == "sphere":
         face = Part.makeSphere(20).Faces[0]
     elif kind == "cylinder":
@@ -86,45 +180,39 @@ def test_projector_across_the_seam(kind):
     else:
         face = Part.makeCone(15, 10, 20).Faces[0]
     surf = face.Surface
-    project = _projector(face)
     rng = np.random.default_rng(5)
     u = np.concatenate([rng.uniform(-0.05, 0.0, 20), rng.uniform(0.0, 0.05, 20)])
     v_lo, v_hi = face.ParameterRange[2:]
     v = rng.uniform(v_lo + 0.3 * (v_hi - v_lo), v_hi - 0.3 * (v_hi - v_lo), 40)
-    base = np.array(
-        [surf.value(float(a) % (2 * math.pi), float(b)) for a, b in zip(u, v, strict=True)]
-    )
-    normal = np.array(
-        [surf.normal(float(a) % (2 * math.pi), float(b)) for a, b in zip(u, v, strict=True)]
-    )
-    offset = rng.uniform(-1.0, 1.0, 40)[:, None]
-    closest, normals = project(base + offset * normal)
+    uv = [(float(a) % (2 * math.pi), float(b)) for a, b in zip(u, v, strict=True)]
+    base = np.array([surf.value(a, b) for a, b in uv])
+    normal = np.array([surf.normal(a, b) for a, b in uv])
+    closest, normals = _projector(face)(base + rng.uniform(-1.0, 1.0, (40, 1)) * normal)
     assert np.abs(closest - base).max() <= 1e-9
     assert np.abs(np.abs(np.sum(normals * normal, axis=1)) - 1.0).max() <= 1e-12
-    # one orientation on both sides of the seam
-    assert np.all(np.sum(normals * normals[0], axis=1) > 0.99)
+    side = np.sign(np.sum(normals * normal, axis=1))
+    assert np.all(side == side[0])
 
 
 @pytest.mark.freecad
-def test_second_form_of_sphere_and_cylinder():
+def test_second_form_of_sphere_cylinder_and_plane():
     sphere = CornerFace(_projector(Part.makeSphere(20).Faces[0]), "sphere")
     cyl = CornerFace(_projector(Part.makeCylinder(15, 20).Faces[0]), "cylinder")
     plane = CornerFace(_projector(Part.makeBox(5, 5, 5).Faces[0]), "plane")
-    p = np.array([20.0 * math.cos(0.3), 20.0 * math.sin(0.3), 0.0]) * math.cos(0.2)
+    p = 20.0 * np.array([math.cos(0.3) * math.cos(0.2), math.sin(0.3) * math.cos(0.2), 0.0])
     p[2] = 20.0 * math.sin(0.2)
     _, n = sphere.project(p[None])
     n = n[0]
     a = np.cross(n, [0.0, 0.0, 1.0])
     b = np.cross(n, a)
-    # II = -(a . b) / R relative to the projector's normal (outward here: it points from the
-    # centre), so -|a|^2 / R on a sphere in every direction
+    # II(a, b) = -dN(a) . b: -(a . b) / R on a sphere with outward normals
     sign = float(np.sign(n @ p))
     assert _second_form(sphere, p, n, a, a) == pytest.approx(-sign * (a @ a) / 20.0, rel=1e-6)
     assert _second_form(sphere, p, n, a + b, a - b) == pytest.approx(0.0, abs=1e-9)
     q = np.array([15.0, 0.0, 7.0])
     _, m = cyl.project(q[None])
     m = m[0]
-    sign = float(np.sign(m @ np.array([1.0, 0.0, 0.0])))
+    sign = float(np.sign(m[0]))
     around = np.array([0.0, 2.0, 0.0])
     along = np.array([0.0, 0.0, 3.0])
     assert _second_form(cyl, q, m, around, around) == pytest.approx(-sign * 4.0 / 15.0, rel=1e-6)

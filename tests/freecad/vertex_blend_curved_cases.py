@@ -15,11 +15,9 @@ V = FreeCAD.Vector
 
 def cone_corner():
     """A quarter frustum (radius 15 at the bottom, 10 at the top): the corner at the top of its
-    straight side, where the cone meets the top plane and the side plane. Sixth element: the
-    setback (5 mm; at the default 3 mm the spring on the cone runs almost along one internal
-    boundary direction and the corner is refused)."""
+    straight side, where the cone meets the top plane and the side plane."""
     shape = Part.makeCone(15, 10, 20, V(0, 0, 0), V(0, 0, 1), 90)
-    return "cone face (setback 5)", shape, edges_at(shape, V(10, 0, 20)), 2.0, "3 convex", 5.0
+    return "cone face", shape, edges_at(shape, V(10, 0, 20)), 2.0, "3 convex"
 
 
 def cone_hole_corner():
