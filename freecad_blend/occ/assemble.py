@@ -143,7 +143,17 @@ def _chains(edges):
 
 
 def _is_seam(face, edge):
-    return bool(edge.isSeam(face))
+    """True for a periodic face's seam: ``isSeam`` also answers True for a boundary edge that
+    merely lies on the parametric seam of a face spanning less than the period (the top line of
+    a quarter cylinder at u = 2 pi, measured on the two-cylinder corner: dropping it left the
+    cylinder's new boundary open), so the face must also span the whole period there."""
+    if not edge.isSeam(face):
+        return False
+    surf = face.Surface
+    u0, u1, v0, v1 = face.ParameterRange
+    full_u = surf.isUPeriodic() and abs((u1 - u0) - surf.UPeriod()) < 1e-9
+    full_v = surf.isVPeriodic() and abs((v1 - v0) - surf.VPeriod()) < 1e-9
+    return bool(full_u or full_v)
 
 
 def rebuild_face(face, edges, *, tol=1e-7, wires=()):

@@ -1,11 +1,11 @@
 """Setback corners on curved base faces beyond the cylinder (issue 5, item 2).
 
-Four corners of ``vertex_blend_curved_cases`` (a cone, a conical hole, a spherical dome, a
-B-spline bump, each with two planes) through ``freecad_blend.blend`` at the default setback and
-at 2 r, measured on the result; the spring fit's knot insertion on a curved face; the face
-projectors (closed form and spline Newton) against OCCT, across periodic seams; the base
-surface's second fundamental form that the IB curves and the centre twists follow at the base
-points (``setback._second_form``).
+Five corners of ``vertex_blend_curved_cases`` (a cone, a conical hole, a spherical dome, a
+B-spline bump, each with two planes; two crossing cylinders with one plane) through
+``freecad_blend.blend`` at the default setback and at 2 r, measured on the result; the spring
+fit's knot insertion on a curved face; the face projectors (closed form and spline Newton)
+against OCCT, across periodic seams; the base surface's second fundamental form that the IB
+curves and the centre twists follow at the base points (``setback._second_form``).
 """
 
 import math
@@ -33,8 +33,11 @@ CASES = {
     "cone_hole": curved.cone_hole_corner,
     "sphere": curved.sphere_corner,
     "bspline": curved.bspline_top_corner,
+    "two_cylinders": curved.two_cylinders_corner,
 }
-PARAMS = [(c, s) for c in CASES for s in ("default", "2r")]
+# the two-cylinder corner at 3.5-5 mm: one centre face folds (BOP self-intersection), so only its
+# default setback is asserted (docs/vertex-blends.md, "Curved base faces")
+PARAMS = [(c, s) for c in CASES for s in ("default", "2r") if (c, s) != ("two_cylinders", "2r")]
 
 
 _BLENDS: dict = {}
@@ -88,7 +91,7 @@ def test_seams(blended):
 def test_springs_on_curved_and_planar_faces(blended):
     label, shape, result, rep = blended
     kinds = [type(shape.Faces[int(n[4:]) - 1].Surface).__name__ for n in rep["base_faces"]]
-    assert sum(k != "Plane" for k in kinds) == 1, kinds
+    assert sum(k != "Plane" for k in kinds) == (2 if "two cylinders" in label else 1), kinds
     assert min(rep["spring_samples"]) >= 100
     for kind, knots, dev in zip(kinds, rep["knots_inserted"], rep["spring_deviation"], strict=True):
         if kind == "Plane":

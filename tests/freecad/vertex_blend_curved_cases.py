@@ -87,15 +87,21 @@ def bspline_top_corner():
 
 
 def two_cylinders_corner():
-    """Two crossing rounds: a block whose two top side edges were replaced by cylinders of radius
-    12 and 9 (axes along x and y); the corner where both cylinders meet an end plane."""
-    block = Part.makeBox(30, 30, 20)
-    round_x = Part.makeCylinder(12, 30, V(0, 18, 8), V(1, 0, 0))
-    round_y = Part.makeCylinder(9, 30, V(21, 0, 11), V(0, 1, 0))
-    keep_x = Part.makeBox(30, 18, 20).fuse(round_x)
-    keep_y = Part.makeBox(21, 30, 20).fuse(round_y)
-    shape = block.common(keep_x).common(keep_y).Solids[0]
-    return shape
+    """Two crossing rounds: a block (20 x 30 x 30) under two cylinders, radius 20 about the x axis
+    and radius 25 about the y axis; the corner where both cylinders meet the end plane x = 20."""
+    block = Part.makeBox(20, 30, 30)
+    round_x = Part.makeCylinder(20, 40, V(-10, 0, 0), V(1, 0, 0))
+    round_y = Part.makeCylinder(25, 40, V(0, -10, 0), V(0, 1, 0))
+    shape = block.common(round_x).common(round_y).Solids[0]
+    corner = V(20, (20.0**2 - 15.0**2) ** 0.5, 15)
+    return "two cylinders", shape, edges_at(shape, corner), 2.0, "3 convex"
 
 
-ALL = [cone_corner, cone_hole_corner, sphere_corner, sphere_octant, bspline_top_corner]
+ALL = [
+    cone_corner,
+    cone_hole_corner,
+    sphere_corner,
+    sphere_octant,
+    bspline_top_corner,
+    two_cylinders_corner,
+]
