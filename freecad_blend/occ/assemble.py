@@ -225,6 +225,21 @@ def rebuild_face(face, edges, *, tol=1e-7, wires=()):
     return f
 
 
+def _without_isolated_poles(edges, tol):
+    """Drop degenerated edges (a sphere's or cone's pole) that no other edge of the new boundary
+    reaches: a blend whose edge ran into the pole has consumed it (measured on a sphere octant:
+    the isolated pole edge made the rebuilt face the sphere's complement, 4533 mm^2 for 628)."""
+    ends = [arr(v.Point) for e in edges if not e.Degenerated for v in e.Vertexes]
+    out = []
+    for e in edges:
+        if e.Degenerated:
+            point = arr(e.Vertexes[0].Point)
+            if not any(np.linalg.norm(point - q) <= tol for q in ends):
+                continue
+        out.append(e)
+    return out
+
+
 def assemble(shape, data: AssemblyInput, *, tolerance=1e-4):
     """The blended solid. Returns (solid, {face name: rebuilt face}) and raises BlendError if the
     result is not one valid closed solid."""
@@ -278,6 +293,7 @@ def assemble(shape, data: AssemblyInput, *, tolerance=1e-4):
             else:
                 edges.append(e)
         edges.extend(data.new_edges.get(fname, []))
+        edges = _without_isolated_poles(edges, vtol)
         try:
             new = rebuild_face(face, edges, wires=kept)
         except BlendError as err:
