@@ -159,6 +159,8 @@ def _spline_projector(face):
             dv = (a * f[:, 1] - b * f[:, 0]) / det
             u = np.clip(u - du, u0, u1)
             v = np.clip(v - dv, v0, v1)
+            if max(np.abs(du).max(), np.abs(dv).max()) <= 1e-14 * max(u1 - u0, v1 - v0):
+                break
         der = nurbs.derivatives(u, v, 1)
         closest = der[:, 0, 0]
         normal = np.cross(der[:, 1, 0], der[:, 0, 1])

@@ -36,8 +36,11 @@ CASES = {
     "two_cylinders": curved.two_cylinders_corner,
 }
 # the two-cylinder corner at 3.5-5 mm: one centre face folds (BOP self-intersection), so only its
-# default setback is asserted (docs/vertex-blends.md, "Curved base faces")
+# default setback is asserted (docs/vertex-blends.md, "Curved base faces"); the cone at 3 r cuts
+# the frustum's bottom circle at a point 1.4e-7 mm off it (the rebuild's cut tolerance)
 PARAMS = [(c, s) for c in CASES for s in ("default", "2r") if (c, s) != ("two_cylinders", "2r")]
+PARAMS.append(("cone", "3r"))
+FACTORS = {"2r": 2.0, "3r": 3.0}
 
 
 _BLENDS: dict = {}
@@ -47,7 +50,7 @@ def _blend(case, which):
     """(label, input shape, BlendResult, the corner's report), computed once per module."""
     if (case, which) not in _BLENDS:
         label, shape, names, radius, convexity = CASES[case]()
-        setback = None if which == "default" else 2.0 * radius
+        setback = None if which == "default" else FACTORS[which] * radius
         result = freecad_blend.blend(shape, names, radius, setback=setback)
         (rep,) = result.report.vertices.values()
         _BLENDS[case, which] = (label, shape, result, rep)
@@ -111,6 +114,24 @@ def test_cone_hole_spring_needs_a_knot_at_a_longer_setback():
     cone = kinds.index("Cone")
     assert rep["knots_inserted"][cone] >= 1
     assert rep["spring_deviation"][cone] <= 1e-4
+
+
+@pytest.mark.freecad
+def test_sphere_octant_keeps_its_sphere_face():
+    # the blended meridian runs into the pole: the pole's edge is consumed, and the rebuilt sphere
+    # face is the octant less the blends (it was the sphere's complement, 4533 mm^2 for 628);
+    # check(True) still reports an invalid curve near the pole (not asserted; see the docs)
+    label, shape, names, radius, _ = curved.sphere_octant()
+    result = freecad_blend.blend(shape, names, radius)
+    solid = result.shape
+    assert solid.isValid() and len(solid.Solids) == 1
+    (sphere,) = [f for f in shape.Faces if isinstance(f.Surface, Part.Sphere)]
+    (rebuilt,) = [f for f in solid.Faces if isinstance(f.Surface, Part.Sphere)]
+    assert 0.6 * sphere.Area < rebuilt.Area < sphere.Area
+    assert 0.0 < shape.Volume - solid.Volume < 0.05 * shape.Volume
+    (rep,) = result.report.vertices.values()
+    assert max(rep["measured"][k]["angle"] for k in EXACT) <= 0.01
+    assert rep["measured"]["transitional-base"]["angle"] <= 0.1
 
 
 @pytest.mark.freecad
