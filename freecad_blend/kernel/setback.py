@@ -368,7 +368,8 @@ def build_corner(
     Report keys: ``degree``, ``profile_gap`` (mm), ``profile_angle`` (deg), ``spring_deviation``
     (mm per face), ``knots_inserted`` (per face), ``twist_residual`` ({"m": [...], "x": [...],
     "C": float, "seams": float}: the largest G1-breaking residual of the equations at each vertex,
-    mm), ``seed_twist_at_m`` (|C11 - (e1 + e4 - m)| per base point, mm), ``gamma_centre``.
+    mm), ``seed_twist_at_m`` (|C11 - (e1 + e4 - m) - II(Q_s, Q_t) N / p^2| per base point, mm;
+    the II term is 0 on a plane), ``gamma_centre``.
     """
     candidates = []
     for p in (degree,) if degree is not None else (5, 7):
@@ -500,7 +501,8 @@ def _build_corner_once(
     Report keys: ``degree``, ``profile_gap`` (mm), ``profile_angle`` (deg), ``spring_deviation``
     (mm per face), ``knots_inserted`` (per face), ``twist_residual`` ({"m": [...], "x": [...],
     "C": float}, the largest G1-equation residual of the equations at each vertex, mm),
-    ``seed_twist_at_m`` (|C11 - (e1 + e4 - m)| per base point, mm), ``gamma_centre``.
+    ``seed_twist_at_m`` (|C11 - (e1 + e4 - m) - II(Q_s, Q_t) N / p^2| per base point, mm; the
+    II term is 0 on a plane), ``gamma_centre``.
     """
     n = len(ends)
     if n < 3:
@@ -729,6 +731,7 @@ def _build_corner_once(
         t_knots.append(knots)
 
     q_grids = []
+    twist_targets = []  # the seed twist C11 - e1 - e4 + m per base point (0 on a plane)
     for i in range(n):
         j = i - 1
         bottom = ib_halves[i][0]
@@ -751,13 +754,14 @@ def _build_corner_once(
                 else:
                     col.append(lp.point(guess[s, t]))
             grid.append(col)
+        # the seed's twist correction at the base point: C11 - m = (e1 - m) + (e4 - m); on a
+        # curved face the twist's normal part is the base's II(Q_s, Q_t) / p^2 (Q_i osculates
+        # the base at m_i like the IB curves, see step 3)
+        q_s = p * (bottom[1] - bottom[0])
+        q_t = p * (left[1] - left[0])
+        twist = _second_form(faces[i], m_pts[i], m_norm[i], q_s, q_t) / p**2 * m_norm[i]
+        twist_targets.append(twist)
         if seed_twist:
-            # the seed's twist correction at the base point: C11 - m = (e1 - m) + (e4 - m); on a
-            # curved face the twist's normal part is the base's II(Q_s, Q_t) / p^2 (Q_i osculates
-            # the base at m_i like the IB curves, see step 3)
-            q_s = p * (bottom[1] - bottom[0])
-            q_t = p * (left[1] - left[0])
-            twist = _second_form(faces[i], m_pts[i], m_norm[i], q_s, q_t) / p**2 * m_norm[i]
             lp.vector_equation(
                 grid[1][1] - grid[1][0] - grid[0][1] + grid[0][0] - fix(twist), tag=("m", i)
             )
@@ -895,7 +899,8 @@ def _build_corner_once(
         ),
     }
     seed_twist = [
-        float(np.linalg.norm(net[1, 1] - (net[1, 0] + net[0, 1] - net[0, 0]))) for net in q_nets
+        float(np.linalg.norm(net[1, 1] - (net[1, 0] + net[0, 1] - net[0, 0]) - target))
+        for net, target in zip(q_nets, twist_targets, strict=True)
     ]
     report = {
         "edges": n,

@@ -88,6 +88,11 @@ def test_seams(blended):
     cont = result.report.continuity
     assert cont.max_angle(kind="smooth") <= 0.1, label
     assert cont.max_gap(kind="smooth") <= 1e-4, label
+    # twist compatibility: the seed's twist at m (with the base's normal part) holds, and the G1
+    # equations at m, x and C are met to within the sewing tolerance
+    assert max(rep["seed_twist_at_m"]) <= 1e-9, rep["seed_twist_at_m"]
+    tw = rep["twist_residual"]
+    assert max(tw["m"]) <= 1e-4 and max(tw["x"]) <= 1e-5 and tw["C"] <= 1e-5, (label, tw)
 
 
 @pytest.mark.freecad
