@@ -21,12 +21,13 @@ def cone_corner():
 
 
 def cone_hole_corner():
-    """A block with a conical hole (concave cone face): the corner where the hole's wall meets the
-    top plane and a side plane of the block (the hole is cut in half by that side)."""
+    """A block with a conical hole (a concave cone face; the three edges are convex): the corner
+    where the hole's wall meets the top plane and a side plane of the block (the hole is cut in
+    half by that side)."""
     block = Part.makeBox(30, 20, 20, V(-15, 0, 0))
     hole = Part.makeCone(6, 10, 20, V(0, 0, 0), V(0, 0, 1))
     shape = block.cut(hole).Solids[0]
-    return "cone hole", shape, edges_at(shape, V(10, 0, 20)), 1.5, "2 convex + 1 concave"
+    return "cone hole", shape, edges_at(shape, V(10, 0, 20)), 1.5, "3 convex, concave cone"
 
 
 def sphere_corner():
