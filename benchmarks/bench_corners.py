@@ -12,7 +12,8 @@ of the edge stripes, i.e. its corner patches.
 
 Run: .venv/bin/python benchmarks/bench_corners.py [--json out.json] [--repeats N]
 [--cases "box corner,apex n=6"] (labels as in the table, comma-separated; a name that is no
-label selects the labels starting with it, e.g. ``--cases apex`` for every regular apex).
+label selects the labels starting with it, e.g. ``--cases apex`` for every regular apex,
+``--cases cone,sphere,B-spline`` for the curved base faces of ``vertex_blend_curved_cases``).
 
 The machine's BLAS threads matter on a shared machine: with 2 OpenBLAS threads on 2 busy cores
 a 100 ms solve was measured at 450-600 ms; ``OPENBLAS_NUM_THREADS=1`` gives repeatable figures.
@@ -31,12 +32,15 @@ sys.path.append("/usr/lib/freecad-python3/lib")
 import FreeCAD  # noqa: E402
 import Part  # noqa: E402, F401
 import vertex_blend_cases as cases  # noqa: E402
+import vertex_blend_curved_cases as curved_cases  # noqa: E402
 
 import freecad_blend  # noqa: E402
 from freecad_blend.errors import BlendError  # noqa: E402
 from freecad_blend.occ.vertex_blend import blend_virtual_vertex  # noqa: E402
 
 REPEATS = 3
+#: the corner suite: the planar cases, then the curved base faces
+CASES = list(cases.ALL) + list(curved_cases.ALL)
 
 
 def _valid(shape):
@@ -187,7 +191,7 @@ def main(argv):
     global REPEATS
     if "--repeats" in argv:
         REPEATS = int(argv[argv.index("--repeats") + 1])
-    factories = list(cases.ALL)
+    factories = list(CASES)
     if "--cases" in argv:
         factories = select(factories, argv[argv.index("--cases") + 1].split(","))
     rows = []

@@ -100,10 +100,22 @@ __all__ = [
 SPRING_DEGREE = 5
 #: degree of the scalar function gamma(t) of the G1 condition along every internal seam
 GAMMA_DEGREE = 3
+#: gamma's degree at a corner with a curved base face. There the transitional surfaces turn with
+#: the base along the springs and gamma on a T-Q seam runs from 1 at m_i to a value away from 0
+#: at x_i; a cubic cannot also meet the seam's interior equations, which the solve then pays for
+#: at the base points (measured at setback 3, r = 2: B-spline top corner 0.62 deg inner /
+#: 0.89 deg base with a cubic, 1.2e-4 / 7.7e-4 deg with a quartic; cone corner 2.1 / 2.1 deg
+#: against 4.8e-4 / 1.4e-3 deg; degree 5 gives the same as 4)
+CURVED_GAMMA_DEGREE = 4
 #: weight of the soft G1 equations at the base points, relative to the fairness energy
 M_WEIGHT = 1e6
-#: knots added across the transitional surfaces next to curved base faces
-CURVED_EXTRA_KNOTS = (0.2, 0.4, 0.6, 0.8, 0.9, 0.95, 0.98)
+#: knots added across the transitional surfaces next to curved base faces. Empty since the IB
+#: curves osculate the base surface at the base points (step 3): with (0.2, 0.4, 0.6, 0.8, 0.9,
+#: 0.95, 0.98), tuned for the cylinder before that, the short spans next to the IB row let the
+#: base-tangency samples pull T_i's twist at m_i away from the base's (measured: sphere octant
+#: transitional-centre 4.6 deg with them, 8.7e-3 deg without; sphere corner 1.2 deg / 8e-4 deg;
+#: cylinder unchanged at 4.5e-5 deg, transitional-base 1.7e-3 / 2.5e-3 deg)
+CURVED_EXTRA_KNOTS: tuple = ()
 #: most alternating passes on the centre subdivision curves after the first joint solve
 D_PASSES = 4
 
@@ -311,6 +323,33 @@ def _plane_project(point, origin, normal):
     return point - np.dot(point - origin, normal) * normal
 
 
+#: step (mm) of the central differences of the base normal in :func:`_second_form`
+FORM_STEP = 1e-3
+
+
+def _second_form(face: CornerFace, point, normal, a, b) -> float:
+    """The base surface's second fundamental form II(a, b) = -dN(a) . b at ``point`` (mm^-1 mm^2).
+
+    ``a``, ``b`` are tangent vectors at ``point`` (on the surface, unit normal ``normal`` from the
+    face's projector); dN is taken by central differences of the projector's normals (step
+    ``FORM_STEP`` along the unit directions), symmetrised. Zero on a plane. A curve on the surface
+    through ``point`` with velocity a has c'' . N = II(a, a).
+    """
+    a = _in_plane(np.asarray(a, dtype=float), normal)
+    b = _in_plane(np.asarray(b, dtype=float), normal)
+    la, lb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    if la == 0.0 or lb == 0.0:
+        return 0.0
+    h = FORM_STEP
+    da, db = h * a / la, h * b / lb
+    probe = np.array([point + da, point - da, point + db, point - db])
+    _, nrm = face.project(probe)
+    nrm = nrm * np.sign(nrm @ normal)[:, None]  # normals of one orientation
+    dn_a = (nrm[0] - nrm[1]) / (2.0 * h) * la
+    dn_b = (nrm[2] - nrm[3]) / (2.0 * h) * lb
+    return -0.5 * float(dn_a @ b + dn_b @ a)
+
+
 def build_corner(
     ends: list[CornerEnd],
     faces: list[CornerFace],
@@ -331,7 +370,8 @@ def build_corner(
     Report keys: ``degree``, ``profile_gap`` (mm), ``profile_angle`` (deg), ``spring_deviation``
     (mm per face), ``knots_inserted`` (per face), ``twist_residual`` ({"m": [...], "x": [...],
     "C": float, "seams": float}: the largest G1-breaking residual of the equations at each vertex,
-    mm), ``seed_twist_at_m`` (|C11 - (e1 + e4 - m)| per base point, mm), ``gamma_centre``.
+    mm), ``seed_twist_at_m`` (|C11 - (e1 + e4 - m) - II(Q_s, Q_t) N / p^2| per base point, mm;
+    the II term is 0 on a plane), ``gamma_centre``.
     """
     candidates = []
     for p in (degree,) if degree is not None else (5, 7):
@@ -487,7 +527,8 @@ def _build_corner_once(
     Report keys: ``degree``, ``profile_gap`` (mm), ``profile_angle`` (deg), ``spring_deviation``
     (mm per face), ``knots_inserted`` (per face), ``twist_residual`` ({"m": [...], "x": [...],
     "C": float}, the largest G1-equation residual of the equations at each vertex, mm),
-    ``seed_twist_at_m`` (|C11 - (e1 + e4 - m)| per base point, mm), ``gamma_centre``.
+    ``seed_twist_at_m`` (|C11 - (e1 + e4 - m) - II(Q_s, Q_t) N / p^2| per base point, mm; the
+    II term is 0 on a plane), ``gamma_centre``.
     """
     n = len(ends)
     if n < 3:
@@ -575,8 +616,21 @@ def _build_corner_once(
             [m_pts[i], m_pts[i] + nu[i] * f_dir[i] / 3, m_pts[k] - mu[k] * e_dir[k] / 3, m_pts[k]]
         )
         ctrl = bezier.elevate(cubic, p)
-        ctrl[2] = _plane_project(ctrl[2], m_pts[i], m_norm[i])
-        ctrl[p - 2] = _plane_project(ctrl[p - 2], m_pts[k], m_norm[k])
+        # second derivative at the base points: on a plane the third control points lie in the
+        # base plane; on a curved face IB_i osculates the base surface at m_i and m_{i+1}
+        # (IB'' . N = II(IB', IB')), which makes the second-order data of T_{i-1}, Q_i and T_i at
+        # m_i one surface's (the base's): their G1 conditions at m_i are then compatible
+        # (with the third control points in the tangent plane they ask II(f, sigma) / mu =
+        # II(e, sigma) / nu of the base, measured as 1.5 mm residuals on a cone corner)
+        for c_idx, end_pt, nrm_end, d_end_ib in (
+            (2, m_pts[i], m_norm[i], p * (ctrl[1] - ctrl[0])),
+            (p - 2, m_pts[k], m_norm[k], p * (ctrl[p] - ctrl[p - 1])),
+        ):
+            face = faces[i] if c_idx == 2 else faces[k]
+            kappa = _second_form(face, end_pt, nrm_end, d_end_ib, d_end_ib)
+            ctrl[c_idx] = (
+                _plane_project(ctrl[c_idx], end_pt, nrm_end) + (kappa / (p * (p - 1))) * nrm_end
+            )
         ib.append(ctrl)
     ib_halves = [bezier.split(c, 0.5) for c in ib]
     x_pts = np.array([c[-1] for c, _ in ib_halves])
@@ -703,6 +757,7 @@ def _build_corner_once(
         t_knots.append(knots)
 
     q_grids = []
+    twist_targets = []  # the seed twist C11 - e1 - e4 + m per base point (0 on a plane)
     for i in range(n):
         j = i - 1
         bottom = ib_halves[i][0]
@@ -725,12 +780,21 @@ def _build_corner_once(
                 else:
                     col.append(lp.point(guess[s, t]))
             grid.append(col)
+        # the seed's twist correction at the base point: C11 - m = (e1 - m) + (e4 - m); on a
+        # curved face the twist's normal part is the base's II(Q_s, Q_t) / p^2 (Q_i osculates
+        # the base at m_i like the IB curves, see step 3)
+        q_s = p * (bottom[1] - bottom[0])
+        q_t = p * (left[1] - left[0])
+        twist = _second_form(faces[i], m_pts[i], m_norm[i], q_s, q_t) / p**2 * m_norm[i]
+        twist_targets.append(twist)
         if seed_twist:
-            # the seed's twist correction at the base point: C11 - m = (e1 - m) + (e4 - m)
-            lp.vector_equation(grid[1][1] - grid[1][0] - grid[0][1] + grid[0][0], tag=("m", i))
+            lp.vector_equation(
+                grid[1][1] - grid[1][0] - grid[0][1] + grid[0][0] - fix(twist), tag=("m", i)
+            )
         q_grids.append(grid)
 
-    g = GAMMA_DEGREE
+    curved = not all(_is_flat(faces[i], springs[i].curve) for i in range(n))
+    g = CURVED_GAMMA_DEGREE if curved else GAMMA_DEGREE
     elev = bezier.elevation_matrix(p, p + g - 1)
     prod = bezier.product_matrix(g, p - 1)
     gammas = []
@@ -861,7 +925,8 @@ def _build_corner_once(
         ),
     }
     seed_twist = [
-        float(np.linalg.norm(net[1, 1] - (net[1, 0] + net[0, 1] - net[0, 0]))) for net in q_nets
+        float(np.linalg.norm(net[1, 1] - (net[1, 0] + net[0, 1] - net[0, 0]) - target))
+        for net, target in zip(q_nets, twist_targets, strict=True)
     ]
     report = {
         "edges": n,

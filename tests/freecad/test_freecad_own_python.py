@@ -54,5 +54,3 @@ def test_batch_api_in_freecads_python():
     assert abs(data["volume"] - (1000 - (1 - 3.141592653589793 / 4) * 4 * 10)) < 1e-6
     assert data["valid"] is True
     assert data["smooth_max_angle"] < 0.05
-
-
