@@ -106,6 +106,11 @@ M_WEIGHT = 1e6
 CURVED_EXTRA_KNOTS = (0.2, 0.4, 0.6, 0.8, 0.9, 0.95, 0.98)
 #: most alternating passes on the centre subdivision curves after the first joint solve
 D_PASSES = 4
+#: margin (deg) of the fanned internal boundary directions (``_fanned_directions``). Measured on
+#: the dart (first solve, degree 5): 15 deg gives G1 to 1e-7 deg at setback 6 mm but misses by
+#: 1.6 deg at 7.5 mm; 25 deg the other way round (2e-8 deg at 7.5 and 9 mm, 2 deg at 6 mm); with
+#: either, some patches of those solves intersect themselves (``vertex_blend`` rejects them)
+FAN_MARGIN = 15.0
 
 
 class SetbackError(ValueError):
@@ -300,6 +305,31 @@ def _trisected_directions(sigma, towards_hole, normal):
     return e, f
 
 
+def _fanned_directions(e, f, sigma, towards_hole, normal, margin):
+    """(e, f) turned as little as possible so that the spring tangent lies strictly between them.
+
+    Angles are measured in the base tangent plane from the spring tangent ``sigma``, positive on
+    the hole side: IB_i leaves m_i at angle a_f (direction f) and IB_{i-1} arrives from angle
+    a_e (direction -e). The split needs 0 < a_f < a_e < 180 deg; both are clamped into
+    [margin, 180 deg - margin] with at least ``margin`` (rad) between them, so that directions
+    that already satisfy this are kept exactly (the seed's rule).
+    """
+    s = _unit(sigma)
+    w = _in_plane(towards_hole, normal)
+    w = _unit(w - (w @ s) * s)
+    a_f = float(np.arctan2(f @ w, f @ s))
+    a_e = float(np.arctan2(-e @ w, -e @ s))
+    if 0.0 < a_f < pi and 0.0 < a_e < pi and a_e <= a_f:
+        # both on the hole side but in the wrong order (a reentrant face, e.g. the top face
+        # of an L-block vertex): three equal sectors, the rule that tiles such a corner
+        return _trisected_directions(sigma, towards_hole, normal)
+    a_f = min(max(a_f, margin), pi - 2.0 * margin)
+    a_e = min(max(a_e, a_f + margin), pi - margin)
+    f_new = np.cos(a_f) * s + np.sin(a_f) * w
+    e_new = -(np.cos(a_e) * s + np.sin(a_e) * w)
+    return e_new, f_new
+
+
 def _is_flat(face: CornerFace, curve: NurbsCurve) -> bool:
     _, normals = face.project(curve.evaluate(np.linspace(0.0, 1.0, 9)))
     return bool(np.ptp(normals, axis=0).max() < 1e-12)
@@ -317,6 +347,7 @@ def build_corner(
     spring_tolerance: float = 1e-4,
     degree: int | None = None,
     seed_twist: bool = True,
+    fan_margin: float = FAN_MARGIN,
 ) -> SetbackCorner:
     """Build the transitional and centre surfaces of one setback vertex blend.
 
@@ -324,7 +355,9 @@ def build_corner(
     faces : n CornerFace. tolerance : mm, the profile fit and G0 tolerance. spring_tolerance : mm,
     the largest allowed distance of a spring curve from its base surface. degree : the degree p
     along the internal seams (default: 5, then 7 if the joint solve of degree 5 leaves a G1
-    residual). seed_twist : impose the seed's zero twist at the base points.
+    residual). seed_twist : impose the seed's zero twist at the base points. fan_margin : deg,
+    the margin of the fanned internal boundary directions at base points where the seed's rule
+    fails (``_fanned_directions``; ``report["fanned"]`` lists those base points).
 
     Report keys: ``degree``, ``profile_gap`` (mm), ``profile_angle`` (deg), ``spring_deviation``
     (mm per face), ``knots_inserted`` (per face), ``twist_residual`` ({"m": [...], "x": [...],
@@ -341,6 +374,7 @@ def build_corner(
                 spring_tolerance=spring_tolerance,
                 degree=p,
                 seed_twist=seed_twist,
+                fan_margin=fan_margin,
             )
         )
         if min(c.report["inner_angle"] for c in candidates) <= GOOD_ANGLE:
@@ -445,6 +479,7 @@ def _build_corner_once(
     seed_twist: bool = True,
     d_initial: list | None = None,
     d_gamma: list | None = None,
+    fan_margin: float = FAN_MARGIN,
 ) -> SetbackCorner:
     """Build the transitional and centre surfaces of one setback vertex blend.
 
@@ -517,6 +552,8 @@ def _build_corner_once(
     hole_centre = 0.5 * (np.mean(p_start, axis=0) + np.mean(p_end, axis=0))
     e_dir = []
     f_dir = []
+    fanned = []
+    fan = np.radians(fan_margin)
     mu = np.zeros(n)
     nu = np.zeros(n)
     for i in range(n):
@@ -525,12 +562,15 @@ def _build_corner_once(
         s_t = _in_plane(sigma[i], m_norm[i])
         coef, *_ = np.linalg.lstsq(np.stack([e, f], axis=1), s_t, rcond=None)
         if min(coef) <= 0.0 and _simple_turn(springs[i].curve, m_norm[i]):
-            # a reentrant base face (mixed convexity): the spring turns round the hole the other
-            # way, and the profile's end tangents would put IB_{i-1} and IB_i in the wrong order
-            # around m_i. The seed's rule cannot tile such a corner; instead the hole side of
-            # the spring is split into three equal sectors (S+, IB_i, IB_{i-1}, S-), which keeps
-            # the alpha = 1 rule IB_{i-1}'(1) + IB_i'(0) = S_i'(1/2) with positive magnitudes.
-            e, f = _trisected_directions(s_t, hole_centre - m_pts[i], m_norm[i])
+            # mixed convexity: the seed's rule cannot tile the corner at m_i. On a reentrant
+            # base face (the spring turns round the hole the other way, both profile tangents
+            # on the hole side but in the wrong order) the hole side of the spring is split into
+            # three equal sectors (S+, IB_i, IB_{i-1}, S-); where one tangent points off the hole
+            # side (an acute face next to a deep concave groove, the dart) it is turned just
+            # far enough in (``_fanned_directions``). Both keep the alpha = 1 rule
+            # IB_{i-1}'(1) + IB_i'(0) = S_i'(1/2) with positive magnitudes.
+            e, f = _fanned_directions(e, f, s_t, hole_centre - m_pts[i], m_norm[i], fan)
+            fanned.append(i)
             coef, *_ = np.linalg.lstsq(np.stack([e, f], axis=1), s_t, rcond=None)
         mu[i], nu[i] = coef
         if coef[0] <= 0.0 or coef[1] <= 0.0:
@@ -850,6 +890,8 @@ def _build_corner_once(
         "gamma_centre": centre_gamma(n),
         "gamma": {name: _gamma_values(sol, ids).tolist() for name, ids in gammas},
         "unknowns": lp.n_points,
+        "fanned": fanned,
+        "fan_margin": fan_margin,
     }
     network = {
         "base_points": m_pts,

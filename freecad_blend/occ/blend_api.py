@@ -44,6 +44,8 @@ class BlendReport:
     blends: dict
     vertices: dict
     seconds: float
+    #: vertex name -> the setback used there (mm; given, or the default after its search)
+    setbacks: dict = field(default_factory=dict)
 
     def max_angle(self, kind="smooth"):
         return self.continuity.max_angle(kind=kind)
@@ -57,6 +59,7 @@ class BlendReport:
             "blends": self.blends,
             "vertices": {k: str(v) for k, v in self.vertices.items()},
             "seconds": self.seconds,
+            "setbacks": dict(self.setbacks),
         }
 
 
@@ -183,6 +186,7 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     _check_setback_keys(setback, corners)
     setbacks_by_vertex = {}  # vertex -> the distance for its edges without their own
     setbacks_by_end = {}  # (vertex, edge) -> distance, where the caller gave one
+    defaulted = set()  # corners whose setback nobody gave: the default, grown while it misses
     for vname, es in corners.items():
         if isinstance(setback, dict):
             d = setback.get(vname, setback.get("*"))
@@ -192,15 +196,12 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         else:
             d = setback
         if d is None:
-            default = getattr(vertex_module, "default_setback", None)
-            if default is None:
-                d = 1.5 * max(laws[n].max_radius for n in es)
-            else:
-                d = float(default(shape, vname, {n: laws[n] for n in es}))
+            d = float(vertex_module.default_setback(shape, vname, {n: laws[n] for n in es}))
+            if not any((vname, n) in setbacks_by_end for n in es):
+                defaulted.add(vname)
         setbacks_by_vertex[vname] = float(d)
 
-    blends: dict[str, EdgeBlend] = {}
-    for n in names:
+    def edge_blend_of(n):
         e = shape.Edges[int(n[4:]) - 1]
         sb = {}
         if not e.isClosed():
@@ -210,7 +211,19 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
                     sb[vname] = setbacks_by_end[(vname, n)]
                 elif vname in setbacks_by_vertex:
                     sb[vname] = setbacks_by_vertex[vname]
-        blends[n] = build_edge_blend(shape, n, laws[n], tolerance=tolerance, setbacks=sb)
+        return build_edge_blend(shape, n, laws[n], tolerance=tolerance, setbacks=sb)
+
+    blends: dict[str, EdgeBlend] = {n: edge_blend_of(n) for n in names}
+    vertex_blends, tries = _corners(
+        shape,
+        corners,
+        blends,
+        setbacks_by_vertex,
+        defaulted,
+        edge_blend_of,
+        vertex_module,
+        tolerance,
+    )
 
     data = AssemblyInput(removed_edges=set(names))
     for n, b in blends.items():
@@ -239,15 +252,10 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     roles = {"edge_blend": [b.face for b in blends.values()], "transitional": [], "center": []}
     vertex_reports = {}
     for vname in sorted(corners):
-        ends = [end for n in corners[vname] for end in blends[n].ends if end.vertex == vname]
-        try:
-            vb = vertex_module.blend_vertex(shape, vname, ends, tolerance=tolerance)
-        except Part.OCCError as exc:  # OCCT's own failures get the place named, like ours
-            raise BlendError(
-                f"{vname}: the corner of {', '.join(corners[vname])} could not be built "
-                f"(OCCT: {exc}); try another setback or radius",
-                place=vname,
-            ) from exc
+        vb = vertex_blends[vname]
+        vb.report["setback"] = setbacks_by_vertex[vname]
+        vb.report["setback_source"] = "default" if vname in defaulted else "given"
+        vb.report["setback_tries"] = tries[vname]
         vertex_reports[vname] = vb.report
         data.removed_vertices.add(vname)
         for role in ("transitional", "center"):
@@ -278,8 +286,75 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         blends={n: b.info for n, b in blends.items()},
         vertices=vertex_reports,
         seconds=time.perf_counter() - start,
+        setbacks=dict(setbacks_by_vertex),
     )
     return BlendResult(shape=solid, faces=roles, report=report, blends=blends)
+
+
+def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_module, tol):
+    """Build the vertex blend of every corner; returns ({vertex: VertexBlend}, {vertex: tries}).
+
+    Where the setback is the default (``defaulted``) and the corner fails (a spring turns back,
+    the patches miss the G1 figures or fold, OCCT refuses a face), the setback grows by
+    ``SETBACK_GROWTH`` (or to the refusal's smallest practical setback, if larger) up to
+    ``largest_setback``; the edge blends at that vertex are rebuilt (``blends`` is updated in
+    place) and corners sharing those edges are built again. Each try is logged and listed in
+    tries as (setback mm, "ok" or the reason). A setback the user gave is never changed: its
+    failure is raised as it is.
+    """
+    vb_mod = vertex_module
+    built: dict = {}
+    tries: dict = {v: [] for v in corners}
+    pending = sorted(corners)
+    while pending:
+        vname = pending.pop(0)
+        ends = [end for n in corners[vname] for end in blends[n].ends if end.vertex == vname]
+        try:
+            try:
+                built[vname] = vb_mod.blend_vertex(shape, vname, ends, tolerance=tol)
+            except Part.OCCError as exc:  # OCCT's own failures get the place named, like ours
+                raise BlendError(
+                    f"{vname}: the corner of {', '.join(corners[vname])} could not be built "
+                    f"(OCCT: {exc}); try another setback or radius",
+                    place=vname,
+                ) from exc
+        except BlendError as err:
+            d = setbacks[vname]
+            tries[vname].append((d, str(err)))
+            if vname not in defaulted:
+                raise
+            others = {}
+            for n in corners[vname]:
+                for end in blends[n].ends:
+                    if end.vertex != vname and end.vertex in setbacks:
+                        others[n] = setbacks[end.vertex]
+            top = vb_mod.largest_setback(shape, vname, corners[vname], others)
+            grown = max(vb_mod.SETBACK_GROWTH * d, float(err.suggestion or 0.0))
+            if d >= top * (1.0 - 1e-9):
+                listed = "; ".join(f"{t:.4g} mm: {why}" for t, why in tries[vname])
+                raise BlendError(
+                    f"{vname}: no default setback up to the largest the edges allow "
+                    f"({top:.4g} mm) gives a corner that meets the figures (tried {listed})",
+                    place=vname,
+                ) from err
+            setbacks[vname] = min(grown, top)
+            log.info(
+                "%s: default setback %.4g mm failed (%s); trying %.4g mm",
+                vname,
+                d,
+                err,
+                setbacks[vname],
+            )
+            for n in corners[vname]:
+                blends[n] = edge_blend_of(n)
+                for end in blends[n].ends:
+                    if end.vertex != vname and end.vertex in built:
+                        del built[end.vertex]
+                        pending.append(end.vertex)
+            pending.insert(0, vname)
+            continue
+        tries[vname].append((setbacks[vname], "ok"))
+    return built, tries
 
 
 def _base_faces(solid, roles):

@@ -37,12 +37,25 @@ from freecad_blend.occ.convert import to_part_curve, to_part_surface
 
 log = logging.getLogger(__name__)
 
-__all__ = ["DEFAULT_SETBACK_FACTOR", "VertexBlend", "blend_vertex", "default_setback"]
+__all__ = [
+    "DEFAULT_SETBACK_FACTOR",
+    "VertexBlend",
+    "blend_vertex",
+    "default_setback",
+    "largest_setback",
+    "smallest_setback",
+]
 
 #: default setback = this factor times the largest radius of the edge blends at the vertex
 DEFAULT_SETBACK_FACTOR = 1.5
 #: smallest practical setback = this factor times the largest contact-curve offset from its edge
 MINIMUM_SETBACK_FACTOR = 1.1
+#: the default setback is at least this factor times the smallest practical setback
+DEFAULT_SETBACK_MARGIN = 1.25
+#: each retry of a default setback multiplies it by this factor
+SETBACK_GROWTH = 1.5
+#: a default setback grows to at most this share of the shortest edge at the vertex
+LARGEST_SETBACK_SHARE = 0.95
 #: a corner whose sampled seams miss these (deg) is refused rather than returned
 MAX_INNER_ANGLE = 0.1
 MAX_BASE_ANGLE = 1.0
@@ -72,9 +85,61 @@ class VertexBlend:
     corner: SetbackCorner | None = field(default=None, repr=False)
 
 
+def _vertex(shape, vertex_name: str):
+    try:
+        return shape.Vertexes[int(vertex_name[6:]) - 1]
+    except (ValueError, IndexError):
+        raise BlendError(f"{vertex_name}: no such vertex in the shape", place=vertex_name) from None
+
+
+def contact_offset_estimate(shape, vertex_name: str, edge_name: str, radius: float) -> float:
+    """How far the contact curves of a rolling ball of ``radius`` lie from ``edge_name`` next to
+    the vertex (mm), from the two faces' normals there: r tan(phi / 2), phi the angle between
+    the outward normals. The ball sits in a wedge of pi - phi on either kind of edge (convex:
+    inside the material; concave: outside it), so this holds for both."""
+    edge = shape.Edges[int(edge_name[4:]) - 1]
+    point = _vertex(shape, vertex_name).Point
+    normals = []
+    for face in shape.ancestorsOfType(edge, Part.Face):
+        u, v = face.Surface.parameter(point)
+        n = face.normalAt(u, v)
+        normals.append(np.array([n.x, n.y, n.z]))
+    if len(normals) != 2:
+        return float(radius)
+    phi = float(np.arccos(np.clip(normals[0] @ normals[1], -1.0, 1.0)))
+    return float(radius) * float(np.tan(0.5 * min(phi, np.radians(179.0))))
+
+
+def smallest_setback(shape, vertex_name: str, laws: dict) -> float:
+    """``MINIMUM_SETBACK_FACTOR`` x the largest estimated contact offset at the vertex (mm), the
+    estimate of the smallest practical setback before any blend is built."""
+    return MINIMUM_SETBACK_FACTOR * max(
+        contact_offset_estimate(shape, vertex_name, name, float(law.max_radius))
+        for name, law in laws.items()
+    )
+
+
 def default_setback(shape, vertex_name: str, laws: dict) -> float:
-    """The setback used at ``vertex_name`` when the user gives none (mm)."""
-    return DEFAULT_SETBACK_FACTOR * max(float(law.max_radius) for law in laws.values())
+    """The first setback tried at ``vertex_name`` when the user gives none (mm): the larger of
+    ``DEFAULT_SETBACK_FACTOR`` x the largest radius and ``DEFAULT_SETBACK_MARGIN`` x the smallest
+    practical setback of the corner's geometry (``smallest_setback``). ``blend_api`` grows it
+    (``SETBACK_GROWTH``) while the corner misses the figures (see ``largest_setback``)."""
+    r_max = max(float(law.max_radius) for law in laws.values())
+    return max(
+        DEFAULT_SETBACK_FACTOR * r_max,
+        DEFAULT_SETBACK_MARGIN * smallest_setback(shape, vertex_name, laws),
+    )
+
+
+def largest_setback(shape, vertex_name: str, edge_names, other_ends: dict) -> float:
+    """The largest setback the edges at ``vertex_name`` allow (mm): ``LARGEST_SETBACK_SHARE`` of
+    each edge's length, less the setback at its other end where that is a corner too
+    (``other_ends``: edge name -> setback there)."""
+    out = float("inf")
+    for name in edge_names:
+        length = float(shape.Edges[int(name[4:]) - 1].Length)
+        out = min(out, LARGEST_SETBACK_SHARE * length - float(other_ends.get(name, 0.0)))
+    return out
 
 
 def _face(shape, name: str):
@@ -154,6 +219,16 @@ def _transitional_face(surface) -> Part.Face:
     if not face.isValid():
         raise BlendError("a transitional face could not be built")
     return face
+
+
+def _folds(faces) -> bool:
+    """True when OCCT's BOP check finds a face of ``faces`` intersecting itself."""
+    for face in faces:
+        try:
+            face.check(True)
+        except ValueError:
+            return True
+    return False
 
 
 def _contact_offset(shape, end) -> float:
@@ -237,9 +312,18 @@ def blend_vertex(
             continue
         try:
             transitional = [_transitional_face(s) for s in candidate.network["transitional_full"]]
-        except BlendError:
+        except (BlendError, Part.OCCError):
+            # (OCCT answers a face whose wire does not bound it with "NULL shape")
             # another solve of the same corner (degree, pass) may build; the best is tried first
             log.debug("%s: a transitional face of one solve is invalid; next solve", vertex_name)
+            continue
+        center = [Part.Face(to_part_surface(s)) for s in candidate.center]
+        if candidate.report.get("fanned") and _folds(transitional + center):
+            # fanned internal boundary directions (mixed convexity) can fold a patch over
+            # itself with every seam G1 (measured on the dart at 6 mm: 1e-7 deg, and four
+            # self-intersecting faces); OCCT's own check decides
+            refused.append((float("inf"), float("inf")))
+            log.debug("%s: a patch of one solve intersects itself; next solve", vertex_name)
             continue
         built = candidate
         break
@@ -247,8 +331,8 @@ def blend_vertex(
         mixed = len({bool(e.convex) for e in ordered}) > 1
         if refused and min(refused)[0] == float("inf"):
             raise BlendError(
-                f"{vertex_name}: every solve of the corner gave a patch that folds over or "
-                "leaves the corner; a larger setback may help",
+                f"{vertex_name}: every solve of the corner that meets the G1 figures gave a "
+                "patch that folds over or leaves the corner; a larger setback may help",
                 place=vertex_name,
             )
         if refused:
@@ -265,7 +349,6 @@ def blend_vertex(
             place=vertex_name,
         )
     corner = built
-    center = [Part.Face(to_part_surface(s)) for s in corner.center]
     spring_edges: dict = {}
     for name, spring in zip(face_names, corner.springs, strict=True):
         curve = to_part_curve(spring.curve)

@@ -79,12 +79,12 @@ def test_cylinder_corner_spring_stays_on_the_cylinder():
 
 
 @pytest.mark.freecad
-def test_dart_at_the_default_setback_names_the_smallest_practical_setback():
-    # the concave edge's deep groove puts its contact curves 4.9 mm from the edge; the default
-    # setback (1.5 r = 2.25 mm) is below that, and the message says so consistently
+def test_dart_below_the_smallest_practical_setback_names_it():
+    # the concave edge's deep groove puts its contact curves 4.9 mm from the edge; a given
+    # setback of 1.5 r = 2.25 mm is below that, and the message says so consistently
     label, shape, names, radius, _ = cases.dart()
     with pytest.raises(BlendError) as err:
-        freecad_blend.blend(shape, names, radius)
+        freecad_blend.blend(shape, names, radius, setback=2.25)
     assert err.value.place is not None and err.value.place.startswith("Vertex")
     assert err.value.place in str(err.value)
     assert "too small" in str(err.value)
