@@ -294,20 +294,46 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
 def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_module, tol):
     """Build the vertex blend of every corner; returns ({vertex: VertexBlend}, {vertex: tries}).
 
-    Where the setback is the default (``defaulted``) and the corner fails (a spring turns back,
-    the patches miss the G1 figures or fold, OCCT refuses a face), the setback grows by
-    ``SETBACK_GROWTH`` (or to the refusal's smallest practical setback, if larger) up to
-    ``largest_setback``; the edge blends at that vertex are rebuilt (``blends`` is updated in
-    place) and corners sharing those edges are built again. Each try is logged and listed in
-    tries as (setback mm, "ok" or the reason). A setback the user gave is never changed: its
-    failure is raised as it is.
+    Where the setback is the default (``defaulted``) and the corner fails (refused: a spring
+    turns back, the patches miss G1 or fold, OCCT refuses a face) or is built but misses the
+    issue's figures (``vertex_blend.misses_figures``), the setback grows by ``SETBACK_GROWTH``
+    (or to the refusal's smallest practical setback, if larger) up to ``largest_setback``; the
+    edge blends at that vertex are rebuilt (``blends`` is updated in place) and the corners
+    sharing those edges are built again. Every try is logged and listed in tries as
+    (setback mm, "ok" or the reason). At the largest setback a corner that builds is kept even
+    if it misses the figures (logged as a warning, the reason in its tries); one that fails
+    raises BlendError listing every try. A setback the user gave is never changed: its failure
+    is raised as it is.
     """
     vb_mod = vertex_module
     built: dict = {}
     tries: dict = {v: [] for v in corners}
     pending = sorted(corners)
+
+    def largest(vname):
+        others = {}
+        for n in corners[vname]:
+            for end in blends[n].ends:
+                if end.vertex != vname and end.vertex in setbacks:
+                    others[n] = setbacks[end.vertex]
+        return vb_mod.largest_setback(shape, vname, corners[vname], others)
+
+    def grow(vname, why, suggestion=0.0):
+        d = setbacks[vname]
+        setbacks[vname] = min(max(vb_mod.SETBACK_GROWTH * d, suggestion), largest(vname))
+        log.info("%s: default setback %.4g mm: %s; trying %.4g mm", vname, d, why, setbacks[vname])
+        for n in corners[vname]:
+            blends[n] = edge_blend_of(n)
+            for end in blends[n].ends:
+                if end.vertex != vname and end.vertex in built:
+                    del built[end.vertex]
+                    pending.append(end.vertex)
+        pending.insert(0, vname)
+
     while pending:
         vname = pending.pop(0)
+        d = setbacks[vname]
+        at_top = d >= largest(vname) * (1.0 - 1e-9)
         ends = [end for n in corners[vname] for end in blends[n].ends if end.vertex == vname]
         try:
             try:
@@ -319,41 +345,27 @@ def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_
                     place=vname,
                 ) from exc
         except BlendError as err:
-            d = setbacks[vname]
             tries[vname].append((d, str(err)))
             if vname not in defaulted:
                 raise
-            others = {}
-            for n in corners[vname]:
-                for end in blends[n].ends:
-                    if end.vertex != vname and end.vertex in setbacks:
-                        others[n] = setbacks[end.vertex]
-            top = vb_mod.largest_setback(shape, vname, corners[vname], others)
-            grown = max(vb_mod.SETBACK_GROWTH * d, float(err.suggestion or 0.0))
-            if d >= top * (1.0 - 1e-9):
+            if at_top:
                 listed = "; ".join(f"{t:.4g} mm: {why}" for t, why in tries[vname])
                 raise BlendError(
                     f"{vname}: no default setback up to the largest the edges allow "
-                    f"({top:.4g} mm) gives a corner that meets the figures (tried {listed})",
+                    f"({d:.4g} mm) gives a corner (tried {listed})",
                     place=vname,
                 ) from err
-            setbacks[vname] = min(grown, top)
-            log.info(
-                "%s: default setback %.4g mm failed (%s); trying %.4g mm",
-                vname,
-                d,
-                err,
-                setbacks[vname],
-            )
-            for n in corners[vname]:
-                blends[n] = edge_blend_of(n)
-                for end in blends[n].ends:
-                    if end.vertex != vname and end.vertex in built:
-                        del built[end.vertex]
-                        pending.append(end.vertex)
-            pending.insert(0, vname)
+            grow(vname, str(err), float(err.suggestion or 0.0))
             continue
-        tries[vname].append((setbacks[vname], "ok"))
+        why = vb_mod.misses_figures(built[vname].report) if vname in defaulted else None
+        tries[vname].append((d, why or "ok"))
+        if why is None:
+            continue
+        if at_top:
+            log.warning("%s: at the largest setback %.4g mm the corner is %s", vname, d, why)
+            continue
+        del built[vname]
+        grow(vname, why)
     return built, tries
 
 

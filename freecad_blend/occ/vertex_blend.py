@@ -65,6 +65,23 @@ INNER_SEAMS = (
     "transitional-centre",
     "centre-centre",
 )
+#: the issue's figures (item 7): a default setback grows until the corner meets them
+TARGET_INNER_ANGLE = 0.01
+TARGET_BASE_ANGLE = 0.1
+TARGET_BASE_GAP = 1e-4
+
+
+def misses_figures(report: dict) -> str | None:
+    """Why a built corner misses the issue's figures (``report["measured"]``), or None."""
+    m = report["measured"]
+    inner = max(m[k]["angle"] for k in INNER_SEAMS)
+    base, gap = m["transitional-base"]["angle"], m["transitional-base"]["gap"]
+    if inner <= TARGET_INNER_ANGLE and base <= TARGET_BASE_ANGLE and gap <= TARGET_BASE_GAP:
+        return None
+    return (
+        f"built, but G1 {inner:.3g} deg inside (target {TARGET_INNER_ANGLE}), "
+        f"{base:.3g} deg / {gap:.3g} mm against the base faces"
+    )
 
 
 @dataclass
@@ -299,6 +316,7 @@ def blend_vertex(
         raise BlendError(f"{vertex_name}: {err}", place=vertex_name) from None
     built = None
     refused = []
+    mixed = len({bool(e.convex) for e in ordered}) > 1
     for candidate in [corner] + list(corner.alternatives):
         measured = measure_corner(candidate, corner_ends, corner_faces)
         worst_inner = max(measured[k][1] for k in INNER_SEAMS)
@@ -318,17 +336,17 @@ def blend_vertex(
             log.debug("%s: a transitional face of one solve is invalid; next solve", vertex_name)
             continue
         center = [Part.Face(to_part_surface(s)) for s in candidate.center]
-        if candidate.report.get("fanned") and _folds(transitional + center):
-            # fanned internal boundary directions (mixed convexity) can fold a patch over
-            # itself with every seam G1 (measured on the dart at 6 mm: 1e-7 deg, and four
-            # self-intersecting faces); OCCT's own check decides
+        if (mixed or candidate.report.get("fanned")) and _folds(transitional + center):
+            # on mixed corners a patch can fold over itself with every seam G1 (measured on the
+            # dart at 6 mm with fanned internal boundary directions: 1e-7 deg and four
+            # self-intersecting faces; at 12.02 mm 0.08 deg and a failing check); OCCT's own
+            # check decides
             refused.append((float("inf"), float("inf")))
             log.debug("%s: a patch of one solve intersects itself; next solve", vertex_name)
             continue
         built = candidate
         break
     if built is None:
-        mixed = len({bool(e.convex) for e in ordered}) > 1
         if refused and min(refused)[0] == float("inf"):
             raise BlendError(
                 f"{vertex_name}: every solve of the corner that meets the G1 figures gave a "

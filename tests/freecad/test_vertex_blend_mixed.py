@@ -1,0 +1,112 @@
+"""Mixed-convexity corners and the default setback (issue 5, items 2 and 8).
+
+The dart (three convex edges and one concave edge in a 34 deg groove) through
+``freecad_blend.blend``: at an explicit setback that gives its acute faces room, every exactly-G1
+seam <= 0.01 deg, transitional-base <= 0.1 deg and 1e-4 mm, one valid solid; a given setback
+below the smallest practical one is refused with that setback as the suggestion and is never
+grown. The default setback follows the corner's geometry (at least 1.25 x the smallest practical
+setback estimated from the face normals) and is reported per vertex.
+"""
+
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("FreeCAD")
+
+sys.path.insert(0, str(Path(__file__).parent))
+import vertex_blend_cases as cases  # noqa: E402
+
+import freecad_blend  # noqa: E402
+from freecad_blend.errors import BlendError  # noqa: E402
+from freecad_blend.kernel.rolling_ball import RadiusLaw  # noqa: E402
+from freecad_blend.occ import vertex_blend  # noqa: E402
+
+INNER = ("edge-transitional", "transitional-transitional", "transitional-centre", "centre-centre")
+
+
+def _apex(shape):
+    names = [f"Vertex{i + 1}" for i, v in enumerate(shape.Vertexes) if v.Point.z > 11.9]
+    assert len(names) == 1
+    return names[0]
+
+
+def _check(result):
+    solid = result.shape
+    assert solid.isValid()
+    solid.check(True)
+    assert len(solid.Solids) == 1
+    (rep,) = result.report.vertices.values()
+    m = rep["measured"]
+    assert max(m[k]["angle"] for k in INNER) <= 0.01, m
+    assert m["transitional-base"]["angle"] <= 0.1, m
+    assert m["transitional-base"]["gap"] <= 1e-4, m
+    assert result.report.max_angle(kind="smooth") <= 0.1
+    assert result.report.max_gap(kind="smooth") <= 1e-4
+    return rep
+
+
+@pytest.mark.freecad
+def test_contact_offset_estimate_matches_the_built_blend():
+    # the concave edge lies in a groove of 34 deg: r / tan(17 deg) = 4.9 mm at r = 1.5, from the
+    # face normals alone, against the contact points of the edge blend stopped at 12 mm
+    label, shape, names, radius, _ = cases.dart()
+    vname = _apex(shape)
+    estimates = {n: vertex_blend.contact_offset_estimate(shape, vname, n, radius) for n in names}
+    result = freecad_blend.blend(shape, names, radius, setback=12.0, check=False)
+    for n in names:
+        (end,) = [e for e in result.blends[n].ends if e.vertex == vname]
+        measured = vertex_blend._contact_offset(shape, end)
+        assert estimates[n] == pytest.approx(measured, rel=0.02), (n, estimates[n], measured)
+    assert max(estimates.values()) == pytest.approx(1.5 / math.tan(math.radians(17.0)), rel=0.05)
+
+
+@pytest.mark.freecad
+def test_default_setback_follows_the_geometry():
+    # the dart: 1.5 r = 2.25 mm would be below the smallest practical setback (5.35 mm); the
+    # default is 1.25 x that. The box corner keeps 1.5 r (its smallest practical is 1.1 r)
+    label, shape, names, radius, _ = cases.dart()
+    laws = {n: RadiusLaw(radius) for n in names}
+    vname = _apex(shape)
+    smallest = vertex_blend.smallest_setback(shape, vname, laws)
+    assert smallest == pytest.approx(5.35, abs=0.05)
+    assert vertex_blend.default_setback(shape, vname, laws) == pytest.approx(1.25 * smallest)
+    label, box, names, radius, _ = cases.box_corner()
+    laws = {n: RadiusLaw(radius) for n in names}
+    vname = [f"Vertex{i + 1}" for i, v in enumerate(box.Vertexes) if v.Point.Length > 34][0]
+    assert vertex_blend.default_setback(box, vname, laws) == pytest.approx(4.5)
+
+
+@pytest.mark.freecad
+def test_box_corner_reports_the_default_setback_used():
+    label, shape, names, radius, _ = cases.box_corner()
+    result = freecad_blend.blend(shape, names, radius)
+    rep = _check(result)
+    (vname,) = result.report.vertices
+    assert result.report.setbacks == {vname: pytest.approx(4.5)}
+    assert rep["setback_source"] == "default"
+    assert rep["setback_tries"] == [(pytest.approx(4.5), "ok")]
+
+
+@pytest.mark.freecad
+def test_dart_at_an_explicit_setback():
+    label, shape, names, radius, _ = cases.dart()
+    result = freecad_blend.blend(shape, names, radius, setback=12.0)
+    rep = _check(result)
+    assert rep["setback_source"] == "given"
+    assert result.report.setbacks[_apex(shape)] == 12.0
+    assert result.shape.Volume < shape.Volume
+    assert len(result.faces["transitional"]) == 4 and len(result.faces["center"]) == 4
+
+
+@pytest.mark.freecad
+def test_given_setback_below_the_smallest_practical_is_refused_not_grown():
+    label, shape, names, radius, _ = cases.dart()
+    with pytest.raises(BlendError) as err:
+        freecad_blend.blend(shape, names, radius, setback=3.0)
+    vname = _apex(shape)
+    assert err.value.place == vname and vname in str(err.value)
+    assert "setback 3 mm is too small" in str(err.value)
+    assert err.value.suggestion == pytest.approx(5.35, abs=0.05)
