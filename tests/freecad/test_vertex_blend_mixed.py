@@ -110,3 +110,40 @@ def test_given_setback_below_the_smallest_practical_is_refused_not_grown():
     assert err.value.place == vname and vname in str(err.value)
     assert "setback 3 mm is too small" in str(err.value)
     assert err.value.suggestion == pytest.approx(5.35, abs=0.05)
+
+
+@pytest.mark.freecad
+def test_default_setback_grows_until_the_corner_meets_the_figures(monkeypatch):
+    # the search itself, on real box corners: the figures are made to fail below 6 mm, so the
+    # default 4.5 mm (1.5 r) is tried, then 6.75 mm (x1.5), which is kept
+    real = vertex_blend.misses_figures
+
+    def strict(report):
+        return "made to miss below 6 mm" if report["setback_wanted"] < 6.0 else real(report)
+
+    original_blend_vertex = vertex_blend.blend_vertex
+
+    def tagged(shape, vname, ends, **kw):
+        vb = original_blend_vertex(shape, vname, ends, **kw)
+        vb.report["setback_wanted"] = min(e.setback for e in ends)
+        return vb
+
+    monkeypatch.setattr(vertex_blend, "misses_figures", strict)
+    monkeypatch.setattr(vertex_blend, "blend_vertex", tagged)
+    label, shape, names, radius, _ = cases.box_corner()
+    result = freecad_blend.blend(shape, names, radius)
+    rep = _check(result)
+    (vname,) = result.report.vertices
+    assert [t for t, _ in rep["setback_tries"]] == [pytest.approx(4.5), pytest.approx(6.75)]
+    assert rep["setback_tries"][0][1] == "made to miss below 6 mm"
+    assert rep["setback_tries"][1][1] == "ok"
+    assert result.report.setbacks[vname] == pytest.approx(6.75)
+    # the edge blends were rebuilt at the grown setback
+    for n in names:
+        (end,) = [e for e in result.blends[n].ends if e.vertex == vname]
+        assert end.setback == pytest.approx(6.75)
+    # a given setback is kept even when it misses
+    result = freecad_blend.blend(shape, names, radius, setback=4.5)
+    (rep,) = result.report.vertices.values()
+    assert rep["setback_source"] == "given"
+    assert [t for t, _ in rep["setback_tries"]] == [pytest.approx(4.5)]

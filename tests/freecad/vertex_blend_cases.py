@@ -1,7 +1,8 @@
 """Corner solids for the vertex-blend tests and benchmarks/bench_corners.py (not a test module).
 
 Each case returns (label, shape, edge names at the corner, radius spec, convexity text) and, for
-a few, a sixth element: the setback (mm) to use instead of the default.
+a few, a sixth element: the setback (mm) to use instead of the default (the default is the
+vertex blender's: from the corner's geometry, grown while the corner misses the figures).
 """
 
 import math
@@ -139,5 +140,5 @@ ALL = (
     [box_corner, box_unequal, box_variable]
     + [(lambda n=n: regular_apex(n)) for n in (4, 5, 6, 8, 12)]
     + [(lambda n=n: irregular_apex(n)) for n in (4, 5, 6, 7, 8)]
-    + [star, dart, dart_wide, l_block, cylinder_corner, truncated_corner]
+    + [star, (lambda: star(3)), dart, dart_wide, l_block, cylinder_corner, truncated_corner]
 )
