@@ -130,6 +130,8 @@ def run_case(factory):
             "poles": vrep["poles"],
             "ms": 1e3 * best,
             "corner_ms": 1e3 * vrep["seconds"],
+            "setback_mm": vrep.get("setback"),
+            "setback_tries": vrep.get("setback_tries", []),
         }
     return row
 
@@ -170,6 +172,9 @@ def main(argv):
     for r in rows:
         if "error" in r["setback"]:
             print(f"- {r['case']}: {r['setback']['error']}")
+        elif len(r["setback"].get("setback_tries", [])) > 1:
+            tried = ", ".join(f"{d:.3g}" for d, _ in r["setback"]["setback_tries"])
+            print(f"- {r['case']}: default setback searched: {tried} mm")
     if "--json" in argv:
         Path(argv[argv.index("--json") + 1]).write_text(json.dumps(rows, indent=1))
 
