@@ -300,15 +300,17 @@ def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_
     (or to the refusal's smallest practical setback, if larger) up to ``largest_setback``; the
     edge blends at that vertex are rebuilt (``blends`` is updated in place) and the corners
     sharing those edges are built again. Every try is logged and listed in tries as
-    (setback mm, "ok" or the reason). At the largest setback a corner that builds is kept even
-    if it misses the figures (logged as a warning, the reason in its tries); one that fails
-    raises BlendError listing every try. A setback the user gave is never changed: its failure
-    is raised as it is.
+    (setback mm, "ok" or the reason). When the largest setback is reached and no try met the
+    figures, the try that built with the smallest inner G1 angle is built again and kept (a
+    warning; its tries end with "kept as the best try: ..."); when no try built, BlendError lists
+    every try. A setback the user gave is never changed: its failure is raised as it is.
     """
     vb_mod = vertex_module
     built: dict = {}
     tries: dict = {v: [] for v in corners}
     pending = sorted(corners)
+    fallback: dict = {}  # vertex -> (inner angle, setback) of its best try that built
+    settled = set()  # vertices back at their fallback setback: kept as they build
 
     def largest(vname):
         others = {}
@@ -320,15 +322,40 @@ def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_
 
     def grow(vname, why, suggestion=0.0):
         d = setbacks[vname]
-        setbacks[vname] = min(max(vb_mod.SETBACK_GROWTH * d, suggestion), largest(vname))
+        move(vname, min(max(vb_mod.SETBACK_GROWTH * d, suggestion), largest(vname)))
         log.info("%s: default setback %.4g mm: %s; trying %.4g mm", vname, d, why, setbacks[vname])
+
+    def move(vname, d):
+        # the corner at vname goes to setback d: its edge blends are rebuilt, and the corners
+        # at their other ends are built again
+        setbacks[vname] = d
         for n in corners[vname]:
-            blends[n] = edge_blend_of(n)
+            try:
+                blends[n] = edge_blend_of(n)
+            except BlendError as err:
+                listed = "; ".join(f"{t:.4g} mm: {w}" for t, w in tries[vname])
+                raise BlendError(
+                    f"{vname}: the default setback could not move to {setbacks[vname]:.4g} mm "
+                    f"({err}; tried {listed})",
+                    place=vname,
+                ) from err
             for end in blends[n].ends:
                 if end.vertex != vname and end.vertex in built:
                     del built[end.vertex]
                     pending.append(end.vertex)
         pending.insert(0, vname)
+
+    def back_to(vname):
+        # no try met the figures: the best one that built is kept, and said so
+        inner, d = fallback[vname]
+        log.warning(
+            "%s: no default setback meets the figures; keeping %.4g mm (G1 %.3g deg inside)",
+            vname,
+            d,
+            inner,
+        )
+        settled.add(vname)
+        move(vname, d)
 
     while pending:
         vname = pending.pop(0)
@@ -346,9 +373,12 @@ def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_
                 ) from exc
         except BlendError as err:
             tries[vname].append((d, str(err)))
-            if vname not in defaulted:
+            if vname not in defaulted or vname in settled:
                 raise
             if at_top:
+                if vname in fallback:
+                    back_to(vname)
+                    continue
                 listed = "; ".join(f"{t:.4g} mm: {why}" for t, why in tries[vname])
                 raise BlendError(
                     f"{vname}: no default setback up to the largest the edges allow "
@@ -358,10 +388,20 @@ def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_
             grow(vname, str(err), float(err.suggestion or 0.0))
             continue
         why = vb_mod.misses_figures(built[vname].report) if vname in defaulted else None
+        if vname in settled:
+            tries[vname].append((d, f"kept as the best try: {why}"))
+            continue
         tries[vname].append((d, why or "ok"))
         if why is None:
             continue
+        inner = max(built[vname].report["measured"][k]["angle"] for k in vb_mod.INNER_SEAMS)
+        if vname not in fallback or inner < fallback[vname][0]:
+            fallback[vname] = (inner, d)
         if at_top:
+            if fallback[vname][1] != d:
+                del built[vname]
+                back_to(vname)
+                continue
             log.warning("%s: at the largest setback %.4g mm the corner is %s", vname, d, why)
             continue
         del built[vname]

@@ -147,3 +147,21 @@ def test_default_setback_grows_until_the_corner_meets_the_figures(monkeypatch):
     (rep,) = result.report.vertices.values()
     assert rep["setback_source"] == "given"
     assert [t for t, _ in rep["setback_tries"]] == [pytest.approx(4.5)]
+
+
+@pytest.mark.freecad
+def test_without_a_setback_meeting_the_figures_the_best_built_try_is_kept(monkeypatch):
+    # every try is made to miss, and the largest setback is cut to 0.35 x 20 mm = 7 mm: the
+    # search tries 4.5, 6.75 and 7 mm, then builds its best try again and keeps it
+    monkeypatch.setattr(vertex_blend, "misses_figures", lambda report: "made to miss")
+    monkeypatch.setattr(vertex_blend, "LARGEST_SETBACK_SHARE", 0.35)
+    label, shape, names, radius, _ = cases.box_corner()
+    result = freecad_blend.blend(shape, names, radius)
+    assert result.shape.isValid() and len(result.shape.Solids) == 1
+    result.shape.check(True)
+    (vname,) = result.report.vertices
+    tries = result.report.vertices[vname]["setback_tries"]
+    assert [t for t, _ in tries[:3]] == [pytest.approx(x) for x in (4.5, 6.75, 7.0)]
+    assert len(tries) == 4 and tries[3][1] == "kept as the best try: made to miss"
+    assert result.report.setbacks[vname] == tries[3][0]
+    assert tries[3][0] in (tries[0][0], tries[1][0], tries[2][0])
