@@ -5,7 +5,9 @@ The dart (three convex edges and one concave edge in a 34 deg groove) through
 seam <= 0.01 deg, transitional-base <= 0.1 deg and 1e-4 mm, one valid solid; a given setback
 below the smallest practical one is refused with that setback as the suggestion and is never
 grown. The default setback follows the corner's geometry (at least 1.25 x the smallest practical
-setback estimated from the face normals) and is reported per vertex.
+setback estimated from the face normals) and is reported per vertex; the search that grows it
+x1.5 while the corner misses the figures, and keeps the best built try when none meets them, is
+tested on real box corners with the figures made to miss.
 """
 
 import math
