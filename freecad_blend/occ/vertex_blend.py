@@ -7,10 +7,14 @@ orders the ends around the vertex, wraps the base faces as projectors, runs the 
 faces, n centre faces, and per base face the two halves of its spring curve, which close that
 face's new boundary around the corner hole (``assemble`` sews everything into one solid).
 
-Default setback (the issue leaves it open): ``DEFAULT_SETBACK_FACTOR`` (1.5) times the largest
-radius at the vertex. The construction needs the setback to exceed the distance of the contact
-curves from their edge (about the radius at a right-angled corner); 1.5 r leaves the transitional
-surfaces a comfortable width without making the corner much larger than a rolling-ball corner.
+Default setback (the issue asks for "a sensible default when none is given"): the larger of
+``DEFAULT_SETBACK_FACTOR`` (1.5) times the largest radius at the vertex and
+``DEFAULT_SETBACK_MARGIN`` (1.25) times the smallest practical setback, estimated from the face
+normals at the vertex (:func:`smallest_setback`; the construction needs the setback to exceed
+the distance of the contact curves from their edge, the radius at a right-angled corner but
+4.9 r/1.5 in the dart's 34 deg groove). ``blend_api`` grows it by ``SETBACK_GROWTH`` while the
+corner misses the issue's figures (:func:`misses_figures`), up to :func:`largest_setback`
+(docs/vertex-blends.md, "Mixed convexity and the default setback").
 """
 
 from __future__ import annotations
