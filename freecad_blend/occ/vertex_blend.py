@@ -12,7 +12,7 @@ Default setback (the issue asks for "a sensible default when none is given"): th
 ``DEFAULT_SETBACK_MARGIN`` (1.25) times the smallest practical setback, estimated from the face
 normals at the vertex (:func:`smallest_setback`; the construction needs the setback to exceed
 the distance of the contact curves from their edge, the radius at a right-angled corner but
-4.9 r/1.5 in the dart's 34 deg groove). ``blend_api`` grows it by ``SETBACK_GROWTH`` while the
+3.3 r in the dart's 34 deg groove). ``blend_api`` grows it by ``SETBACK_GROWTH`` while the
 corner misses the issue's figures (:func:`misses_figures`), up to :func:`largest_setback`
 (docs/vertex-blends.md, "Mixed convexity and the default setback").
 """
