@@ -52,6 +52,8 @@ class BlendReport:
     blends: dict
     vertices: dict
     seconds: float
+    #: vertex name -> the setback used there (mm; given, or the default after its search)
+    setbacks: dict = field(default_factory=dict)
 
     def max_angle(self, kind="smooth"):
         return self.continuity.max_angle(kind=kind)
@@ -65,6 +67,7 @@ class BlendReport:
             "blends": self.blends,
             "vertices": {k: str(v) for k, v in self.vertices.items()},
             "seconds": self.seconds,
+            "setbacks": dict(self.setbacks),
         }
 
 
@@ -257,6 +260,7 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     _check_setback_keys(setback, corners)
     setbacks_by_vertex = {}  # vertex -> the distance for its edges without their own
     setbacks_by_end = {}  # (vertex, edge) -> distance, where the caller gave one
+    defaulted = set()  # corners whose setback nobody gave: the default, grown while it misses
     for vname, es in corners.items():
         if isinstance(setback, dict):
             d = setback.get(vname, setback.get("*"))
@@ -266,15 +270,12 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         else:
             d = setback
         if d is None:
-            default = getattr(vertex_module, "default_setback", None)
-            if default is None:
-                d = 1.5 * max(laws[n].max_radius for n in es)
-            else:
-                d = float(default(shape, vname, {n: laws[n] for n in es}))
+            d = float(vertex_module.default_setback(shape, vname, {n: laws[n] for n in es}))
+            if not any((vname, n) in setbacks_by_end for n in es):
+                defaulted.add(vname)
         setbacks_by_vertex[vname] = float(d)
 
-    blends: dict[str, EdgeBlend] = {}
-    for n in names:
+    def edge_blend_of(n):
         e = shape.Edges[int(n[4:]) - 1]
         sb = {}
         if not e.isClosed():
@@ -290,9 +291,21 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
                 vname = element_name(shape, vx, "Vertex")
                 if vname in joints:
                     jn[vname] = joints[vname]
-        blends[n] = build_edge_blend(shape, n, laws[n], tolerance=tolerance, setbacks=sb, joints=jn)
+        return build_edge_blend(shape, n, laws[n], tolerance=tolerance, setbacks=sb, joints=jn)
+
+    blends: dict[str, EdgeBlend] = {n: edge_blend_of(n) for n in names}
     for vname, joint in joints.items():
         _check_joint_sections(vname, [blends[n] for n in joint.edges], tolerance)
+    vertex_blends, tries = _corners(
+        shape,
+        corners,
+        blends,
+        setbacks_by_vertex,
+        defaulted,
+        edge_blend_of,
+        vertex_module,
+        tolerance,
+    )
 
     data = AssemblyInput(removed_edges=set(names))
     for n, b in blends.items():
@@ -328,15 +341,10 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     roles = {"edge_blend": [b.face for b in blends.values()], "transitional": [], "center": []}
     vertex_reports = {}
     for vname in sorted(corners):
-        ends = [end for n in corners[vname] for end in blends[n].ends if end.vertex == vname]
-        try:
-            vb = vertex_module.blend_vertex(shape, vname, ends, tolerance=tolerance)
-        except Part.OCCError as exc:  # OCCT's own failures get the place named, like ours
-            raise BlendError(
-                f"{vname}: the corner of {', '.join(corners[vname])} could not be built "
-                f"(OCCT: {exc}); try another setback or radius",
-                place=vname,
-            ) from exc
+        vb = vertex_blends[vname]
+        vb.report["setback"] = setbacks_by_vertex[vname]
+        vb.report["setback_source"] = "default" if vname in defaulted else "given"
+        vb.report["setback_tries"] = tries[vname]
         vertex_reports[vname] = vb.report
         data.removed_vertices.add(vname)
         for role in ("transitional", "center"):
@@ -369,6 +377,7 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         blends={n: b.info for n, b in blends.items()},
         vertices=vertex_reports,
         seconds=time.perf_counter() - start,
+        setbacks=dict(setbacks_by_vertex),
     )
     return BlendResult(shape=solid, faces=roles, report=report, blends=blends)
 
@@ -418,6 +427,126 @@ def _virtual_corners(shape, edges, radius):
     from freecad_blend.occ.vertex_blend import find_virtual_corners
 
     return find_virtual_corners(shape, _edge_names(shape, edges), radius)
+
+
+def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_module, tol):
+    """Build the vertex blend of every corner; returns ({vertex: VertexBlend}, {vertex: tries}).
+
+    Where the setback is the default (``defaulted``) and the corner fails (refused: a spring
+    turns back, the patches miss G1 or fold, OCCT refuses a face) or is built but misses the
+    issue's figures (``vertex_blend.misses_figures``), the setback grows by ``SETBACK_GROWTH``
+    (or to the refusal's smallest practical setback, if larger) up to ``largest_setback``; the
+    edge blends at that vertex are rebuilt (``blends`` is updated in place) and the corners
+    sharing those edges are built again. Every try is logged and listed in tries as
+    (setback mm, "ok" or the reason). When the largest setback is reached and no try met the
+    figures, the try that built with the smallest inner G1 angle is built again and kept (a
+    warning; its tries end with "kept as the best try: ..."); when no try built, BlendError lists
+    every try. A setback the user gave is never changed: its failure is raised as it is.
+    """
+    vb_mod = vertex_module
+    built: dict = {}
+    tries: dict = {v: [] for v in corners}
+    pending = sorted(corners)
+    fallback: dict = {}  # vertex -> (inner angle, setback) of its best try that built
+    settled = set()  # vertices back at their fallback setback: kept as they build
+
+    def largest(vname):
+        others = {}
+        for n in corners[vname]:
+            for end in blends[n].ends:
+                if end.vertex != vname and end.vertex in setbacks:
+                    others[n] = setbacks[end.vertex]
+        return vb_mod.largest_setback(shape, vname, corners[vname], others)
+
+    def grow(vname, why, suggestion=0.0):
+        d = setbacks[vname]
+        move(vname, min(max(vb_mod.SETBACK_GROWTH * d, suggestion), largest(vname)))
+        log.info("%s: default setback %.4g mm: %s; trying %.4g mm", vname, d, why, setbacks[vname])
+
+    def move(vname, d):
+        # the corner at vname goes to setback d: its edge blends are rebuilt, and the corners
+        # at their other ends are built again
+        setbacks[vname] = d
+        for n in corners[vname]:
+            try:
+                blends[n] = edge_blend_of(n)
+            except BlendError as err:
+                listed = "; ".join(f"{t:.4g} mm: {w}" for t, w in tries[vname])
+                raise BlendError(
+                    f"{vname}: the default setback could not move to {setbacks[vname]:.4g} mm "
+                    f"({err}; tried {listed})",
+                    place=vname,
+                ) from err
+            for end in blends[n].ends:
+                if end.vertex != vname and end.vertex in built:
+                    del built[end.vertex]
+                    pending.append(end.vertex)
+        pending.insert(0, vname)
+
+    def back_to(vname):
+        # no try met the figures: the best one that built is kept, and said so
+        inner, d = fallback[vname]
+        log.warning(
+            "%s: no default setback meets the figures; keeping %.4g mm (G1 %.3g deg inside)",
+            vname,
+            d,
+            inner,
+        )
+        settled.add(vname)
+        move(vname, d)
+
+    while pending:
+        vname = pending.pop(0)
+        d = setbacks[vname]
+        at_top = d >= largest(vname) * (1.0 - 1e-9)
+        ends = [end for n in corners[vname] for end in blends[n].ends if end.vertex == vname]
+        try:
+            try:
+                built[vname] = vb_mod.blend_vertex(shape, vname, ends, tolerance=tol)
+            except Part.OCCError as exc:  # OCCT's own failures get the place named, like ours
+                raise BlendError(
+                    f"{vname}: the corner of {', '.join(corners[vname])} could not be built "
+                    f"(OCCT: {exc}); try another setback or radius",
+                    place=vname,
+                ) from exc
+        except BlendError as err:
+            tries[vname].append((d, str(err)))
+            if vname not in defaulted or vname in settled:
+                raise
+            if at_top:
+                if vname in fallback:
+                    back_to(vname)
+                    continue
+                listed = "; ".join(f"{t:.4g} mm: {why}" for t, why in tries[vname])
+                raise BlendError(
+                    f"{vname}: no default setback up to the largest the edges allow "
+                    f"({d:.4g} mm) gives a corner (tried {listed})",
+                    place=vname,
+                ) from err
+            grow(vname, str(err), float(err.suggestion or 0.0))
+            continue
+        why = vb_mod.misses_figures(built[vname].report) if vname in defaulted else None
+        if vname in settled:
+            tries[vname].append((d, f"kept as the best try: {why}"))
+            continue
+        tries[vname].append((d, why or "ok"))
+        if why is None:
+            continue
+        inner = max(built[vname].report["measured"][k]["angle"] for k in vb_mod.INNER_SEAMS)
+        if vname not in fallback or inner < fallback[vname][0]:
+            fallback[vname] = (inner, d)
+        if at_top:
+            if fallback[vname][1] != d:
+                del built[vname]
+                back_to(vname)
+                continue
+            # the last try is the best one that built: it is kept as it is, and said so
+            log.warning("%s: at the largest setback %.4g mm the corner is %s", vname, d, why)
+            tries[vname][-1] = (d, f"kept as the best try: {why}")
+            continue
+        del built[vname]
+        grow(vname, why)
+    return built, tries
 
 
 def _base_faces(solid, roles):

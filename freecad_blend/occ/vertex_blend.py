@@ -7,10 +7,14 @@ orders the ends around the vertex, wraps the base faces as projectors, runs the 
 faces, n centre faces, and per base face the two halves of its spring curve, which close that
 face's new boundary around the corner hole (``assemble`` sews everything into one solid).
 
-Default setback (the issue leaves it open): ``DEFAULT_SETBACK_FACTOR`` (1.5) times the largest
-radius at the vertex. The construction needs the setback to exceed the distance of the contact
-curves from their edge (about the radius at a right-angled corner); 1.5 r leaves the transitional
-surfaces a comfortable width without making the corner much larger than a rolling-ball corner.
+Default setback (the issue asks for "a sensible default when none is given"): the larger of
+``DEFAULT_SETBACK_FACTOR`` (1.5) times the largest radius at the vertex and
+``DEFAULT_SETBACK_MARGIN`` (1.25) times the smallest practical setback, estimated from the face
+normals at the vertex (:func:`smallest_setback`; the construction needs the setback to exceed
+the distance of the contact curves from their edge, the radius at a right-angled corner but
+3.3 r in the dart's 34 deg groove). ``blend_api`` grows it by ``SETBACK_GROWTH`` while the
+corner misses the issue's figures (:func:`misses_figures`), up to :func:`largest_setback`
+(docs/vertex-blends.md, "Mixed convexity and the default setback").
 """
 
 from __future__ import annotations
@@ -41,12 +45,25 @@ from freecad_blend.occ.convert import from_part_surface, to_part_curve, to_part_
 
 log = logging.getLogger(__name__)
 
-__all__ = ["DEFAULT_SETBACK_FACTOR", "VertexBlend", "blend_vertex", "default_setback"]
+__all__ = [
+    "DEFAULT_SETBACK_FACTOR",
+    "VertexBlend",
+    "blend_vertex",
+    "default_setback",
+    "largest_setback",
+    "smallest_setback",
+]
 
 #: default setback = this factor times the largest radius of the edge blends at the vertex
 DEFAULT_SETBACK_FACTOR = 1.5
 #: smallest practical setback = this factor times the largest contact-curve offset from its edge
 MINIMUM_SETBACK_FACTOR = 1.1
+#: the default setback is at least this factor times the smallest practical setback
+DEFAULT_SETBACK_MARGIN = 1.25
+#: each retry of a default setback multiplies it by this factor
+SETBACK_GROWTH = 1.5
+#: a default setback grows to at most this share of the shortest edge at the vertex
+LARGEST_SETBACK_SHARE = 0.95
 #: a corner whose sampled seams miss these (deg) is refused rather than returned
 MAX_INNER_ANGLE = 0.1
 MAX_BASE_ANGLE = 1.0
@@ -56,6 +73,23 @@ INNER_SEAMS = (
     "transitional-centre",
     "centre-centre",
 )
+#: the issue's figures (item 7): a default setback grows until the corner meets them
+TARGET_INNER_ANGLE = 0.01
+TARGET_BASE_ANGLE = 0.1
+TARGET_BASE_GAP = 1e-4
+
+
+def misses_figures(report: dict) -> str | None:
+    """Why a built corner misses the issue's figures (``report["measured"]``), or None."""
+    m = report["measured"]
+    inner = max(m[k]["angle"] for k in INNER_SEAMS)
+    base, gap = m["transitional-base"]["angle"], m["transitional-base"]["gap"]
+    if inner <= TARGET_INNER_ANGLE and base <= TARGET_BASE_ANGLE and gap <= TARGET_BASE_GAP:
+        return None
+    return (
+        f"built, but G1 {inner:.3g} deg inside (target {TARGET_INNER_ANGLE}), "
+        f"{base:.3g} deg / {gap:.3g} mm against the base faces"
+    )
 
 
 @dataclass
@@ -76,9 +110,61 @@ class VertexBlend:
     corner: SetbackCorner | None = field(default=None, repr=False)
 
 
+def _vertex(shape, vertex_name: str):
+    try:
+        return shape.Vertexes[int(vertex_name[6:]) - 1]
+    except (ValueError, IndexError):
+        raise BlendError(f"{vertex_name}: no such vertex in the shape", place=vertex_name) from None
+
+
+def contact_offset_estimate(shape, vertex_name: str, edge_name: str, radius: float) -> float:
+    """How far the contact curves of a rolling ball of ``radius`` lie from ``edge_name`` next to
+    the vertex (mm), from the two faces' normals there: r tan(phi / 2), phi the angle between
+    the outward normals. The ball sits in a wedge of pi - phi on either kind of edge (convex:
+    inside the material; concave: outside it), so this holds for both."""
+    edge = shape.Edges[int(edge_name[4:]) - 1]
+    point = _vertex(shape, vertex_name).Point
+    normals = []
+    for face in shape.ancestorsOfType(edge, Part.Face):
+        u, v = face.Surface.parameter(point)
+        n = face.normalAt(u, v)
+        normals.append(np.array([n.x, n.y, n.z]))
+    if len(normals) != 2:
+        return float(radius)
+    phi = float(np.arccos(np.clip(normals[0] @ normals[1], -1.0, 1.0)))
+    return float(radius) * float(np.tan(0.5 * min(phi, np.radians(179.0))))
+
+
+def smallest_setback(shape, vertex_name: str, laws: dict) -> float:
+    """``MINIMUM_SETBACK_FACTOR`` x the largest estimated contact offset at the vertex (mm), the
+    estimate of the smallest practical setback before any blend is built."""
+    return MINIMUM_SETBACK_FACTOR * max(
+        contact_offset_estimate(shape, vertex_name, name, float(law.max_radius))
+        for name, law in laws.items()
+    )
+
+
 def default_setback(shape, vertex_name: str, laws: dict) -> float:
-    """The setback used at ``vertex_name`` when the user gives none (mm)."""
-    return DEFAULT_SETBACK_FACTOR * max(float(law.max_radius) for law in laws.values())
+    """The first setback tried at ``vertex_name`` when the user gives none (mm): the larger of
+    ``DEFAULT_SETBACK_FACTOR`` x the largest radius and ``DEFAULT_SETBACK_MARGIN`` x the smallest
+    practical setback of the corner's geometry (``smallest_setback``). ``blend_api`` grows it
+    (``SETBACK_GROWTH``) while the corner misses the figures (see ``largest_setback``)."""
+    r_max = max(float(law.max_radius) for law in laws.values())
+    return max(
+        DEFAULT_SETBACK_FACTOR * r_max,
+        DEFAULT_SETBACK_MARGIN * smallest_setback(shape, vertex_name, laws),
+    )
+
+
+def largest_setback(shape, vertex_name: str, edge_names, other_ends: dict) -> float:
+    """The largest setback the edges at ``vertex_name`` allow (mm): ``LARGEST_SETBACK_SHARE`` of
+    each edge's length, less the setback at its other end where that is a corner too
+    (``other_ends``: edge name -> setback there)."""
+    out = float("inf")
+    for name in edge_names:
+        length = float(shape.Edges[int(name[4:]) - 1].Length)
+        out = min(out, LARGEST_SETBACK_SHARE * length - float(other_ends.get(name, 0.0)))
+    return out
 
 
 def _face(shape, name: str):
@@ -268,6 +354,16 @@ def _transitional_face(surface) -> Part.Face:
     return face
 
 
+def _folds(faces) -> bool:
+    """True when OCCT's BOP check finds a face of ``faces`` intersecting itself."""
+    for face in faces:
+        try:
+            face.check(True)
+        except ValueError:
+            return True
+    return False
+
+
 def _contact_offset(shape, end) -> float:
     """Distance of the blend's contact points at its stopped end from the blended edge (mm)."""
     edge = shape.Edges[int(end.edge[4:]) - 1]
@@ -336,6 +432,7 @@ def blend_vertex(
         raise BlendError(f"{vertex_name}: {err}", place=vertex_name) from None
     built = None
     refused = []
+    mixed = len({bool(e.convex) for e in ordered}) > 1
     for candidate in [corner] + list(corner.alternatives):
         measured = candidate.measured or measure_corner(candidate, corner_ends, corner_faces)
         worst_inner = max(measured[k][1] for k in INNER_SEAMS)
@@ -349,18 +446,27 @@ def blend_vertex(
             continue
         try:
             transitional = [_transitional_face(s) for s in candidate.network["transitional_full"]]
-        except BlendError:
+        except (BlendError, Part.OCCError):
+            # (OCCT answers a face whose wire does not bound it with "NULL shape")
             # another solve of the same corner (degree, pass) may build; the best is tried first
             log.debug("%s: a transitional face of one solve is invalid; next solve", vertex_name)
+            continue
+        center = [Part.Face(to_part_surface(s)) for s in candidate.center]
+        if (mixed or candidate.report.get("fanned")) and _folds(transitional + center):
+            # on mixed corners a patch can fold over itself with every seam G1 (measured on the
+            # dart at 6 mm with fanned internal boundary directions: 1e-7 deg and four
+            # self-intersecting faces; at 12.02 mm 0.08 deg and a failing check); OCCT's own
+            # check decides
+            refused.append((float("inf"), float("inf")))
+            log.debug("%s: a patch of one solve intersects itself; next solve", vertex_name)
             continue
         built = candidate
         break
     if built is None:
-        mixed = len({bool(e.convex) for e in ordered}) > 1
         if refused and min(refused)[0] == float("inf"):
             raise BlendError(
-                f"{vertex_name}: every solve of the corner gave a patch that folds over or "
-                "leaves the corner; a larger setback may help",
+                f"{vertex_name}: every solve of the corner that meets the G1 figures gave a "
+                "patch that folds over or leaves the corner; a larger setback may help",
                 place=vertex_name,
             )
         if refused:
@@ -377,7 +483,6 @@ def blend_vertex(
             place=vertex_name,
         )
     corner = built
-    center = [Part.Face(to_part_surface(s)) for s in corner.center]
     spring_edges: dict = {}
     for name, spring in zip(face_names, corner.springs, strict=True):
         curve = to_part_curve(spring.curve)
