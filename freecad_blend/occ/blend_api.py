@@ -307,61 +307,90 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         tolerance,
     )
 
-    data = AssemblyInput(removed_edges=set(names))
-    for n, b in blends.items():
-        data.blend_faces.append(b.face)
-        data.new_edges.setdefault(b.face_a, []).append(b.contact_a)
-        data.new_edges.setdefault(b.face_b, []).append(b.contact_b)
-        for cut in b.cuts:
-            data.removed_vertices.add(cut.vertex)
-            for edge, point, ext, beyond in (
-                (cut.edge_a, cut.point_a, cut.extend_a, cut.beyond_a),
-                (cut.edge_b, cut.point_b, cut.extend_b, cut.beyond_b),
-            ):
-                if ext is None:
-                    if not any(q is point for q in data.cuts.get(edge, [])):
-                        data.cuts.setdefault(edge, []).append(point)
-                else:
-                    # the end face grows along the extension of its edge with the face beyond
-                    # (a base face here; another end face adds it from its own cut)
-                    data.new_edges.setdefault(cut.cap_face, []).append(ext)
-                    if beyond in (b.face_a, b.face_b):
-                        data.new_edges.setdefault(beyond, []).append(ext)
-            data.new_edges.setdefault(cut.cap_face, []).append(cut.arc)
-        for vname, ename, point in b.joint_cuts:
+    while True:
+        data = AssemblyInput(removed_edges=set(names))
+        for n, b in blends.items():
+            data.blend_faces.append(b.face)
+            data.new_edges.setdefault(b.face_a, []).append(b.contact_a)
+            data.new_edges.setdefault(b.face_b, []).append(b.contact_b)
+            for cut in b.cuts:
+                data.removed_vertices.add(cut.vertex)
+                for edge, point, ext, beyond in (
+                    (cut.edge_a, cut.point_a, cut.extend_a, cut.beyond_a),
+                    (cut.edge_b, cut.point_b, cut.extend_b, cut.beyond_b),
+                ):
+                    if ext is None:
+                        if not any(q is point for q in data.cuts.get(edge, [])):
+                            data.cuts.setdefault(edge, []).append(point)
+                    else:
+                        # the end face grows along the extension of its edge with the face beyond
+                        # (a base face here; another end face adds it from its own cut)
+                        data.new_edges.setdefault(cut.cap_face, []).append(ext)
+                        if beyond in (b.face_a, b.face_b):
+                            data.new_edges.setdefault(beyond, []).append(ext)
+                data.new_edges.setdefault(cut.cap_face, []).append(cut.arc)
+            for vname, ename, point in b.joint_cuts:
+                data.removed_vertices.add(vname)
+                known = data.cuts.setdefault(ename, [])
+                if not any(float(np.linalg.norm(q - point)) <= 1e-9 for q in known):
+                    known.append(point)
+            for vname in b.joint_sections:
+                data.removed_vertices.add(vname)
+            if b.closed:
+                e = shape.Edges[int(n[4:]) - 1]
+                data.removed_vertices.add(element_name(shape, e.Vertexes[0], "Vertex"))
+        roles = {"edge_blend": [b.face for b in blends.values()], "transitional": [], "center": []}
+        vertex_reports = {}
+        for vname in sorted(corners):
+            vb = vertex_blends[vname]
+            vb.report["setback"] = setbacks_by_vertex[vname]
+            vb.report["setback_source"] = "default" if vname in defaulted else "given"
+            vb.report["setback_tries"] = tries[vname]
+            vertex_reports[vname] = vb.report
             data.removed_vertices.add(vname)
-            known = data.cuts.setdefault(ename, [])
-            if not any(float(np.linalg.norm(q - point)) <= 1e-9 for q in known):
-                known.append(point)
-        for vname in b.joint_sections:
-            data.removed_vertices.add(vname)
-        if b.closed:
-            e = shape.Edges[int(n[4:]) - 1]
-            data.removed_vertices.add(element_name(shape, e.Vertexes[0], "Vertex"))
-    roles = {"edge_blend": [b.face for b in blends.values()], "transitional": [], "center": []}
-    vertex_reports = {}
-    for vname in sorted(corners):
-        vb = vertex_blends[vname]
-        vb.report["setback"] = setbacks_by_vertex[vname]
-        vb.report["setback_source"] = "default" if vname in defaulted else "given"
-        vb.report["setback_tries"] = tries[vname]
-        vertex_reports[vname] = vb.report
-        data.removed_vertices.add(vname)
-        for role in ("transitional", "center"):
-            faces = list(vb.faces.get(role, []))
-            roles[role].extend(faces)
-            data.extra_faces.extend(faces)
-        for fname, es in vb.spring_edges.items():
-            data.new_edges.setdefault(fname, []).extend(es)
+            for role in ("transitional", "center"):
+                faces = list(vb.faces.get(role, []))
+                roles[role].extend(faces)
+                data.extra_faces.extend(faces)
+            for fname, es in vb.spring_edges.items():
+                data.new_edges.setdefault(fname, []).extend(es)
 
-    try:
-        solid, rebuilt = assemble(shape, data, tolerance=tolerance)
-    except Part.OCCError as exc:
-        where = ", ".join(sorted(corners)) or ", ".join(names)
-        raise BlendError(
-            f"the blended solid could not be rebuilt around {where} (OCCT: {exc})",
-            place=(sorted(corners) or names)[0],
-        ) from exc
+        try:
+            try:
+                solid, rebuilt = assemble(shape, data, tolerance=tolerance)
+            except Part.OCCError as exc:
+                where = ", ".join(sorted(corners)) or ", ".join(names)
+                raise BlendError(
+                    f"the blended solid could not be rebuilt around {where} (OCCT: {exc})",
+                    place=(sorted(corners) or names)[0],
+                ) from exc
+            _check_mixed_corners(solid, corners, blends, defaulted)
+            break
+        except BlendError as err:
+            # a default setback whose corner built but whose solid does not (patches that fold
+            # into each other or leave the sewn shell open, seen on mixed-convexity stars):
+            # those corners' setbacks grow as in _corners, and the corners are built again
+            grown = _grow_defaulted(
+                shape, corners, blends, setbacks_by_vertex, defaulted, vertex_module, tries, err
+            )
+            if not grown:
+                raise
+            for vname in grown:
+                for n in corners[vname]:
+                    blends[n] = edge_blend_of(n)
+            earlier = tries
+            vertex_blends, tries = _corners(
+                shape,
+                corners,
+                blends,
+                setbacks_by_vertex,
+                defaulted,
+                edge_blend_of,
+                vertex_module,
+                tolerance,
+            )
+            for vname, listed in earlier.items():
+                tries[vname] = listed + [t for t in tries[vname] if t not in listed]
     roles["base"] = [solid_face for solid_face in _base_faces(solid, roles)]
     # faces of the result are new objects after sewing: classify them by geometry
     roles = _classify(solid, roles)
@@ -380,6 +409,59 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         setbacks=dict(setbacks_by_vertex),
     )
     return BlendResult(shape=solid, faces=roles, report=report, blends=blends)
+
+
+def _mixed(corner_edges, blends) -> bool:
+    return len({bool(blends[n].info.get("convex", True)) for n in corner_edges}) > 1
+
+
+def _check_mixed_corners(solid, corners, blends, defaulted):
+    """BOP check of the solid where a corner at its default setback mixes convex and concave
+    edges: there the patches of a corner that meets every seam figure can still fold into each
+    other (measured: the 8-edge star at 3.5 mm, G1 1.3e-5 deg, 'BOPAlgo SelfIntersect' on four
+    centre faces), which only the check of the whole solid shows. Raises BlendError naming the
+    corners; other results are not checked here (the check costs about as much as the blend)."""
+    suspects = sorted(v for v in defaulted if v in corners and _mixed(corners[v], blends))
+    if not suspects:
+        return
+    try:
+        solid.check(True)
+    except ValueError as exc:
+        first = str(exc).strip().splitlines()[1:2] or [str(exc)]
+        raise BlendError(
+            f"{', '.join(suspects)}: the blended solid fails OCCT's check ({first[0].strip()})",
+            place=suspects[0],
+        ) from None
+
+
+def _grow_defaulted(shape, corners, blends, setbacks, defaulted, vertex_module, tries, err):
+    """After the solid failed to build (``err``), grow the default setbacks of the corners it
+    names (all defaulted corners when it names none) by ``SETBACK_GROWTH``, up to the largest the
+    edges allow; returns the vertices grown (empty when none can grow: the caller raises)."""
+    named = {v for v in defaulted if v in str(err)}
+    candidates = sorted(named or defaulted)
+    grown = []
+    for vname in candidates:
+        others = {}
+        for n in corners[vname]:
+            for end in blends[n].ends:
+                if end.vertex != vname and end.vertex in setbacks:
+                    others[n] = setbacks[end.vertex]
+        top = vertex_module.largest_setback(shape, vname, corners[vname], others)
+        d = setbacks[vname]
+        if d >= top * (1.0 - 1e-9):
+            continue
+        setbacks[vname] = min(vertex_module.SETBACK_GROWTH * d, top)
+        tries[vname].append((d, f"the solid failed: {err}"))
+        log.info(
+            "%s: default setback %.4g mm: the solid failed (%s); trying %.4g mm",
+            vname,
+            d,
+            err,
+            setbacks[vname],
+        )
+        grown.append(vname)
+    return grown
 
 
 def _check_joint_radius(shape, vname, edges, laws):
