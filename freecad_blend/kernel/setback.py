@@ -84,6 +84,15 @@ import numpy as np
 from freecad_blend.kernel import bezier
 from freecad_blend.kernel.coons import coons_net
 from freecad_blend.kernel.nurbs import NurbsCurve, NurbsSurface, basis_functions, find_span
+from freecad_blend.kernel.setback_centre import (
+    CentreLayout,
+    centre_layout,
+    centre_network,
+    choose_first,
+    patch_sides,
+    resolve_stages,
+    spoke_sides,
+)
 from freecad_blend.kernel.setback_linear import LinearProblem, PointExpr, apply, combine
 from freecad_blend.kernel.setback_spring import Projector, SpringCurve, fit_spring, split_curve
 
@@ -317,6 +326,7 @@ def build_corner(
     spring_tolerance: float = 1e-4,
     degree: int | None = None,
     seed_twist: bool = True,
+    stages="auto",
 ) -> SetbackCorner:
     """Build the transitional and centre surfaces of one setback vertex blend.
 
@@ -324,25 +334,43 @@ def build_corner(
     faces : n CornerFace. tolerance : mm, the profile fit and G0 tolerance. spring_tolerance : mm,
     the largest allowed distance of a spring curve from its base surface. degree : the degree p
     along the internal seams (default: 5, then 7 if the joint solve of degree 5 leaves a G1
-    residual). seed_twist : impose the seed's zero twist at the base points.
+    residual). seed_twist : impose the seed's zero twist at the base points. stages : "auto"
+    (the seed's rule: a two-stage centre split for an even n >= 6, one centre otherwise; where
+    the two-stage solves of a degree miss ``GOOD_ANGLE``, the single stage is tried as well and
+    the better measured corner kept), 1 or 2 (see ``setback_centre``).
 
-    Report keys: ``degree``, ``profile_gap`` (mm), ``profile_angle`` (deg), ``spring_deviation``
-    (mm per face), ``knots_inserted`` (per face), ``twist_residual`` ({"m": [...], "x": [...],
-    "C": float, "seams": float}: the largest G1-breaking residual of the equations at each vertex,
-    mm), ``seed_twist_at_m`` (|C11 - (e1 + e4 - m)| per base point, mm), ``gamma_centre``.
+    Report keys: ``stages``, ``centres`` (positions, one per centre point), ``valences``
+    ({"m": [...], "x": [...], "C": [...]}, patches round each interior point), ``bounds`` (the
+    two IB midpoints bounding the groups, or None), ``degree``, ``profile_gap`` (mm),
+    ``profile_angle`` (deg), ``spring_deviation`` (mm per face), ``knots_inserted`` (per face),
+    ``twist_residual`` ({"m": [...], "x": [...], "C": float, "centres": [...], "seams": float}:
+    the largest G1-breaking residual of the equations at each vertex, mm; "C" the largest over
+    the centre points), ``seed_twist_at_m`` (|C11 - (e1 + e4 - m)| per base point, mm),
+    ``gamma_centre``.
     """
+    try:
+        chosen = resolve_stages(stages, len(ends))
+    except ValueError as err:
+        raise SetbackError(str(err), "option") from None
+    # "auto" follows the seed (two stages for an even n >= 6) and falls back on one stage only
+    # where the two-stage solves miss GOOD_ANGLE; the best measured candidate is kept
+    order = (2, 1) if stages == "auto" and chosen == 2 else (chosen,)
     candidates = []
     for p in (degree,) if degree is not None else (5, 7):
-        candidates.extend(
-            _refined_corners(
-                ends,
-                faces,
-                tolerance=tolerance,
-                spring_tolerance=spring_tolerance,
-                degree=p,
-                seed_twist=seed_twist,
+        for n_stages in order:
+            candidates.extend(
+                _refined_corners(
+                    ends,
+                    faces,
+                    tolerance=tolerance,
+                    spring_tolerance=spring_tolerance,
+                    degree=p,
+                    seed_twist=seed_twist,
+                    stages=n_stages,
+                )
             )
-        )
+            if min(c.report["inner_angle"] for c in candidates) <= GOOD_ANGLE:
+                break
         if min(c.report["inner_angle"] for c in candidates) <= GOOD_ANGLE:
             break
     candidates.sort(key=lambda c: c.report["inner_angle"])
@@ -415,14 +443,13 @@ def _refined_corners(ends, faces, *, degree, **options) -> list[SetbackCorner]:
     0.011 deg, the next one 1.3e-4 mm and 5e-5 deg). ``d_passes`` reports the pass kept. Returns
     every pass (the caller keeps the best one that also builds into valid faces).
     """
-    n = len(ends)
     corner = _scored(_build_corner_once(ends, faces, degree=degree, **options), ends, faces, 0)
     out = [corner]
     for k in range(D_PASSES):
         if min(c.report["inner_angle"] for c in out) <= GOOD_ANGLE:
             break
         if k % 2 == 0:
-            gam = [np.array(corner.report["gamma"][f"D{i + 1}"]) for i in range(n)]
+            gam = [np.array(corner.report["gamma"][name]) for name in corner.network["spoke_names"]]
             nxt = _build_corner_once(
                 ends, faces, degree=degree, d_initial=corner.network["d"], d_gamma=gam, **options
             )
@@ -443,6 +470,7 @@ def _build_corner_once(
     spring_tolerance: float = 1e-4,
     degree: int | None = None,
     seed_twist: bool = True,
+    stages="auto",
     d_initial: list | None = None,
     d_gamma: list | None = None,
 ) -> SetbackCorner:
@@ -555,42 +583,20 @@ def _build_corner_once(
     ib_halves = [bezier.split(c, 0.5) for c in ib]
     x_pts = np.array([c[-1] for c, _ in ib_halves])
 
-    # step 5: centre point C and centre subdivision curves D_i
+    # step 5: centre point(s) and centre subdivision curves (setback_centre: one centre, or the
+    # seed's multi-stage split with a bridge patch between two centres)
     lead = []
     for i in range(n):
         k = (i + 1) % n
         # the transitional cross tangent along IB_i, blended between its two ends, at x_i
         lead.append(_unit(-(0.25 * sigma[i] - 0.25 * sigma[k])))
     lead = np.array(lead)
-    proj_sum = np.zeros((3, 3))
-    rhs = np.zeros(3)
-    for xi, di in zip(x_pts, lead, strict=True):
-        pm = np.eye(3) - np.outer(di, di)
-        proj_sum += pm
-        rhs += pm @ xi
-    centre = np.linalg.lstsq(proj_sum, rhs, rcond=None)[0]
-    if np.any(np.einsum("ij,ij->i", centre - x_pts, lead) <= 0.0):
-        centre = x_pts.mean(axis=0)
-    normal_c = np.zeros(3)
-    for i in range(n):
-        normal_c += np.cross(x_pts[i] - centre, x_pts[(i + 1) % n] - centre)
-    normal_c = _unit(normal_c)
-    e1 = _unit(
-        np.cross(normal_c, [1.0, 0.0, 0.0])
-        if abs(normal_c[0]) < 0.9
-        else np.cross(normal_c, [0.0, 1.0, 0.0])
-    )
-    e2 = np.cross(normal_c, e1)
-    w2 = np.array([[np.dot(x - centre, e1), np.dot(x - centre, e2)] for x in x_pts])
-    theta = 2.0 * pi * np.arange(n) / n
-    unit2 = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-    amap = (w2.T @ unit2) * (2.0 / n)  # least-squares affine map of the regular n-gon
-    delta = (unit2 @ amap.T) @ np.stack([e1, e2])  # (n, 3) tangents at C, towards x_i
-    d_curves = []
-    for i in range(n):
-        length = float(np.linalg.norm(x_pts[i] - centre))
-        cubic = np.array([x_pts[i], x_pts[i] + length * lead[i] / 3, centre + delta[i] / 3, centre])
-        d_curves.append(bezier.elevate(cubic, p))
+    n_stages = resolve_stages(stages, n)
+    first = choose_first(x_pts, lead, n) if n_stages == 2 else 0
+    layout = centre_layout(n, n_stages, first)
+    centre_net = centre_network(layout, x_pts, lead, ib_halves, p)
+    d_curves = centre_net.spokes
+    centre = centre_net.centres.mean(axis=0)
     if d_initial is not None:
         d_curves = [np.array(c, dtype=float) for c in d_initial]
 
@@ -677,21 +683,37 @@ def _build_corner_once(
         t_knots.append(knots)
 
     q_grids = []
-    for i in range(n):
-        j = i - 1
-        bottom = ib_halves[i][0]
-        left = ib_halves[j][1][::-1]
-        top = d_exprs[j]
-        right = d_exprs[i]
-        guess = coons_net(bottom, d_curves[j], left, d_curves[i])
+    sides_of = patch_sides(layout)
+
+    def spoke_polygon(sid, forward, exprs):
+        poly = exprs[sid] if exprs is not None else list(d_curves[sid])
+        return poly if forward else poly[::-1]
+
+    for i, sides in enumerate(sides_of):
+        # the boundary of each centre patch as (bottom t = 0, left s = 0, top t = p, right s = p)
+        if i < n:
+            j = i - 1
+            bottom_f = bottom = ib_halves[i][0]
+            left_f = left = ib_halves[j][1][::-1]
+            bottom, left = [fix(c) for c in bottom], [fix(c) for c in left]
+        else:
+            bottom = spoke_polygon(*sides["v0"], d_exprs)
+            left = spoke_polygon(*sides["u0"], d_exprs)
+            bottom_f = spoke_polygon(*sides["v0"], None)
+            left_f = spoke_polygon(*sides["u0"], None)
+        top = spoke_polygon(*sides["v1"], d_exprs)
+        right = spoke_polygon(*sides["u1"], d_exprs)
+        guess = coons_net(
+            bottom_f, spoke_polygon(*sides["v1"], None), left_f, spoke_polygon(*sides["u1"], None)
+        )
         grid = []
         for s in range(p + 1):
             col = []
             for t in range(p + 1):
                 if t == 0:
-                    col.append(fix(bottom[s]))
+                    col.append(bottom[s])
                 elif s == 0:
-                    col.append(fix(left[t]))
+                    col.append(left[t])
                 elif t == p:
                     col.append(top[s])
                 elif s == p:
@@ -699,7 +721,7 @@ def _build_corner_once(
                 else:
                     col.append(lp.point(guess[s, t]))
             grid.append(col)
-        if seed_twist:
+        if seed_twist and i < n:
             # the seed's twist correction at the base point: C11 - m = (e1 - m) + (e4 - m)
             lp.vector_equation(grid[1][1] - grid[1][0] - grid[0][1] + grid[0][0], tag=("m", i))
         q_grids.append(grid)
@@ -759,12 +781,29 @@ def _build_corner_once(
         b_k = [(qk[1][t] - qk[0][t]) * p for t in range(p + 1)]
         seam(a_left, b_i, ib_halves[i][0], ("m", i), ("x", i), f"T{i + 1}L-Q{i + 1}")
         seam(a_right, b_k, ib_halves[i][1][::-1], ("m", k), ("x", i), f"T{i + 1}R-Q{k + 1}")
-        a_d = [(qi[p - 1][t] - qi[p][t]) * p for t in range(p + 1)]
-        b_d = [(qk[s][p - 1] - qk[s][p]) * p for s in range(p + 1)]
-        if d_gamma is None:
-            seam(a_d, b_d, d_curves[i], ("x", i), ("C",), f"D{i + 1}")
+
+    def cross_into(grid, side, forward):
+        """The cross derivative into a centre patch along one of its sides, in the side's
+        parameter, reversed when the side runs C -> x."""
+        if side == "u1":
+            out = [(grid[p - 1][t] - grid[p][t]) * p for t in range(p + 1)]
+        elif side == "v1":
+            out = [(grid[s][p - 1] - grid[s][p]) * p for s in range(p + 1)]
+        elif side == "v0":
+            out = [(grid[s][1] - grid[s][0]) * p for s in range(p + 1)]
         else:
-            seam(a_d, b_d, d_exprs[i], ("x", i), ("C",), f"D{i + 1}", fixed_gamma=d_gamma[i])
+            out = [(grid[1][t] - grid[0][t]) * p for t in range(p + 1)]
+        return out if forward else out[::-1]
+
+    for sid, ((pa, sa, fa), (pb, sb, fb)) in enumerate(spoke_sides(layout)):
+        i, c = layout.spokes[sid]
+        a_d = cross_into(q_grids[pa], sa, fa)
+        b_d = cross_into(q_grids[pb], sb, fb)
+        name = layout.spoke_name(sid)
+        if d_gamma is None:
+            seam(a_d, b_d, d_curves[sid], ("x", i), ("C", c), name)
+        else:
+            seam(a_d, b_d, d_exprs[sid], ("x", i), ("C", c), name, fixed_gamma=d_gamma[sid])
 
     # fairness: discrete thin-plate energy of every net, and a weak pull to the Coons guesses
     def fair(grid, weight=1.0):
@@ -813,7 +852,7 @@ def _build_corner_once(
             )
     center = []
     q_nets = []
-    for i in range(n):
+    for i in range(layout.patches):
         net = net_of(q_grids[i])
         q_nets.append(net)
         ku = np.concatenate([np.zeros(p + 1), np.ones(p + 1)])
@@ -823,7 +862,8 @@ def _build_corner_once(
     twist = {
         "m": [by_tag.get(("m", i), 0.0) for i in range(n)],
         "x": [by_tag.get(("x", i), 0.0) for i in range(n)],
-        "C": by_tag.get(("C",), 0.0),
+        "C": max(by_tag.get(("C", c), 0.0) for c in range(len(layout.groups))),
+        "centres": [by_tag.get(("C", c), 0.0) for c in range(len(layout.groups))],
         "seams": max([v for t, v in by_tag.items() if t[0] == "seam"], default=0.0),
         "base": max(
             [
@@ -835,7 +875,7 @@ def _build_corner_once(
         ),
     }
     seed_twist = [
-        float(np.linalg.norm(net[1, 1] - (net[1, 0] + net[0, 1] - net[0, 0]))) for net in q_nets
+        float(np.linalg.norm(net[1, 1] - (net[1, 0] + net[0, 1] - net[0, 0]))) for net in q_nets[:n]
     ]
     report = {
         "edges": n,
@@ -847,7 +887,11 @@ def _build_corner_once(
         "knots_inserted": [s.knots_inserted for s in springs],
         "twist_residual": twist,
         "seed_twist_at_m": seed_twist,
-        "gamma_centre": centre_gamma(n),
+        "gamma_centre": centre_gamma(n) if layout.stages == 1 else centre_net.star_gamma,
+        "stages": layout.stages,
+        "centres": centre_net.centres.tolist(),
+        "valences": layout.valences(),
+        "bounds": None if layout.bounds is None else list(layout.bounds),
         "gamma": {name: _gamma_values(sol, ids).tolist() for name, ids in gammas},
         "unknowns": lp.n_points,
     }
@@ -856,6 +900,9 @@ def _build_corner_once(
         "ib": ib,
         "x": x_pts,
         "centre": centre,
+        "centres": centre_net.centres,
+        "layout": layout,
+        "spoke_names": [layout.spoke_name(sid) for sid in range(len(layout.spokes))],
         "d": [np.array([sol.value(e) for e in c]) for c in d_exprs],
         "profiles": prof,
         "cross": cross,
@@ -863,7 +910,7 @@ def _build_corner_once(
         "transitional_full": transitional_full,
     }
     corner = SetbackCorner(transitional, center, springs, network, report)
-    corner.seams = _seam_list(n)
+    corner.seams = _seam_list(layout)
     return corner
 
 
@@ -894,18 +941,22 @@ def _g1_residuals(sol, seam_eqs, prod, p, g) -> dict:
     return out
 
 
-def _seam_list(n: int) -> list:
+def _seam_list(layout: CentreLayout) -> list:
     """Internal seams as (kind, patch A, side A, patch B, side B, reversed).
 
-    Patches: ("T", 2i) / ("T", 2i + 1) for T_i^L / T_i^R, ("Q", i). Sides: "u0", "u1", "v0", "v1".
+    Patches: ("T", 2i) / ("T", 2i + 1) for T_i^L / T_i^R, ("Q", i) for the corner patches and
+    ("Q", n) for the bridge of a two-stage split. Sides: "u0", "u1", "v0", "v1". Centre-centre
+    seams are the spokes, each between the two centre patches that share it (bridge included).
     """
+    n = layout.n
     out = []
     for i in range(n):
         k = (i + 1) % n
         out.append(("transitional-transitional", ("T", 2 * i), "u1", ("T", 2 * i + 1), "u0", False))
         out.append(("transitional-centre", ("T", 2 * i), "v1", ("Q", i), "v0", False))
         out.append(("transitional-centre", ("T", 2 * i + 1), "v1", ("Q", k), "u0", True))
-        out.append(("centre-centre", ("Q", i), "u1", ("Q", k), "v1", False))
+    for (pa, sa, fa), (pb, sb, fb) in spoke_sides(layout):
+        out.append(("centre-centre", ("Q", pa), sa, ("Q", pb), sb, fa != fb))
     return out
 
 

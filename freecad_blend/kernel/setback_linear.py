@@ -184,7 +184,7 @@ class LinearProblem:
         a_rhs = a_rhs * w
         # scale the equalities to unit row norm so one tolerance fits every kind of equation
         norms = np.linalg.norm(e_mat, axis=1)
-        norms[norms == 0.0] = 1.0
+        norms[norms <= 1e-9 * max(float(norms.max(initial=0.0)), 1e-300)] = 1.0
         e_s = e_mat / norms[:, None]
         f_s = e_rhs / norms
         # null-space method: z = z0 + N y with E z0 = f in the least-squares sense (so an

@@ -140,7 +140,10 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     options: ``check`` (default True) runs the continuity checker on the result;
         ``virtual_vertex=True`` blends straight edges that end on one small face (a truncated
         corner, their faces share no vertex) round the virtual vertex where their lines meet,
-        consuming that face (:func:`freecad_blend.occ.vertex_blend.blend_virtual_vertex`).
+        consuming that face (:func:`freecad_blend.occ.vertex_blend.blend_virtual_vertex`);
+        ``stages`` ("auto", 1 or 2) the centre split of the vertex blends (two centre points and
+        a bridge patch for an even number >= 6 of edges under "auto", the seed's multi-stage
+        setback; :func:`freecad_blend.occ.vertex_blend.blend_vertex`).
     Raises BlendError naming the edge or vertex and the reason.
     """
     if options.pop("virtual_vertex", False):
@@ -241,7 +244,9 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     for vname in sorted(corners):
         ends = [end for n in corners[vname] for end in blends[n].ends if end.vertex == vname]
         try:
-            vb = vertex_module.blend_vertex(shape, vname, ends, tolerance=tolerance)
+            vb = vertex_module.blend_vertex(
+                shape, vname, ends, tolerance=tolerance, stages=options.get("stages", "auto")
+            )
         except Part.OCCError as exc:  # OCCT's own failures get the place named, like ours
             raise BlendError(
                 f"{vname}: the corner of {', '.join(corners[vname])} could not be built "

@@ -3,9 +3,11 @@
 ``blend_api.blend`` calls :func:`blend_vertex` for every vertex shared by two or more blended edges,
 with the ends of those edge blends stopped at the setback (``edge_blend.BlendEnd``). This module
 orders the ends around the vertex, wraps the base faces as projectors, runs the kernel construction
-(``kernel.setback.build_corner``) and turns its patches into ``Part.Face`` objects: 2n transitional
-faces, n centre faces, and per base face the two halves of its spring curve, which close that
-face's new boundary around the corner hole (``assemble`` sews everything into one solid).
+(``kernel.setback.build_corner``) and turns its patches into ``Part.Face`` objects: n transitional
+faces (each with its IB edge split at x_i), the centre faces (n, or n + 1 with the bridge patch of
+a two-stage split: every face of ``corner.center``), and per base face the two halves of its
+spring curve, which close that face's new boundary around the corner hole (``assemble`` sews
+everything into one solid).
 
 Default setback (the issue leaves it open): ``DEFAULT_SETBACK_FACTOR`` (1.5) times the largest
 radius at the vertex. The construction needs the setback to exceed the distance of the contact
@@ -59,7 +61,7 @@ class VertexBlend:
     """One vertex blend.
 
     faces : {"transitional": [Part.Face] (n; each T_i with its IB edge split at x_i),
-    "center": [Part.Face] (n)}.
+    "center": [Part.Face] (n, or n + 1 with the bridge of a two-stage split)}.
     spring_edges : {base face name: [Part.Edge, Part.Edge]}, the two halves of that face's spring.
     report : dict (kernel figures: twist residuals, knots inserted, spring deviations, sampled G0/G1
     per seam kind, seconds).
@@ -165,13 +167,21 @@ def _contact_offset(shape, end) -> float:
 
 
 def blend_vertex(
-    shape, vertex_name: str, ends: list, *, tolerance: float = 1e-4, spring_tolerance: float = 1e-4
+    shape,
+    vertex_name: str,
+    ends: list,
+    *,
+    tolerance: float = 1e-4,
+    spring_tolerance: float = 1e-4,
+    stages="auto",
 ) -> VertexBlend:
     """Fill the corner at ``vertex_name`` where the edge blends ``ends`` stop at their setbacks.
 
     ends : list of ``edge_blend.BlendEnd`` (one per blended edge at the vertex, >= 3).
     tolerance : mm, profile fit and G0 tolerance. spring_tolerance : mm, the largest distance of a
-    spring curve from its base surface. Raises BlendError naming the vertex (with the smallest
+    spring curve from its base surface. stages : "auto" (two centre points joined by a bridge
+    patch for an even number >= 6 of edges, the seed's multi-stage split; one centre otherwise),
+    1 or 2 (``kernel.setback_centre``). Raises BlendError naming the vertex (with the smallest
     practical setback as ``suggestion`` when the setback is too small for the radii).
     """
     start = time.perf_counter()
@@ -190,7 +200,11 @@ def blend_vertex(
     corner_faces = [CornerFace(_projector(_face(shape, n)), n) for n in face_names]
     try:
         corner = build_corner(
-            corner_ends, corner_faces, tolerance=tolerance, spring_tolerance=spring_tolerance
+            corner_ends,
+            corner_faces,
+            tolerance=tolerance,
+            spring_tolerance=spring_tolerance,
+            stages=stages,
         )
     except SetbackError as err:
         smallest = MINIMUM_SETBACK_FACTOR * max(_contact_offset(shape, e) for e in ordered)

@@ -24,11 +24,15 @@ def test_regular_apex(n):
     solid.check(True)
     assert len(solid.Solids) == 1
     assert solid.Volume < shape.Volume
-    assert len(result.faces["transitional"]) == n and len(result.faces["center"]) == n
+    (rep,) = result.report.vertices.values()
+    # "auto": the seed's two-stage split (one more centre face, the bridge) for even n >= 6
+    # (falling back on one stage where the two-stage solves miss); odd n keeps one centre
+    extra = 1 if rep["stages"] == 2 else 0
+    assert n % 2 == 0 or rep["stages"] == 1
+    assert len(result.faces["transitional"]) == n and len(result.faces["center"]) == n + extra
     cont = result.report.continuity
     assert cont.max_angle(kind="smooth") <= 0.01
     assert cont.max_gap(kind="smooth") <= 1e-4
-    (rep,) = result.report.vertices.values()
     for kind in (
         "edge-transitional",
         "transitional-transitional",

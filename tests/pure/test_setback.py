@@ -127,7 +127,10 @@ def test_regular_apex_is_exact_g1(n):
     ):
         assert m[kind][1] < 1e-3, (n, kind, m[kind])
     assert m["edge-transitional"][1] < 0.01
-    assert len(corner.transitional) == 2 * n and len(corner.center) == n
+    # "auto": the seed's two-stage split (one more centre patch, the bridge) for even n >= 6
+    two = n >= 6 and n % 2 == 0
+    assert corner.report["stages"] == (2 if two else 1)
+    assert len(corner.transitional) == 2 * n and len(corner.center) == n + two
 
 
 def test_unequal_radii_box_corner():
