@@ -8,6 +8,7 @@ radii); "faces/poles" for OCCT counts the faces that are neither in the input no
 of the edge stripes, i.e. its corner patches.
 
 Run: .venv/bin/python benchmarks/bench_corners.py [--json out.json] [--repeats N]
+     .venv/bin/python benchmarks/bench_corners.py --stages   (one stage against two, per seam class)
 """
 
 import json
@@ -90,6 +91,7 @@ def _measure(shape):
 def run_case(factory):
     label, shape, names, radius, convexity, *rest = factory()
     setback = rest[0] if rest else None  # a case may give its setback (else the default)
+    options = rest[1] if len(rest) > 1 else {}  # and options of blend() (stages=...)
     row = {"case": label, "edges": len(names), "convexity": convexity}
     # OCCT
     best = None
@@ -111,7 +113,7 @@ def run_case(factory):
     for _ in range(REPEATS):
         start = time.perf_counter()
         try:
-            result = engine(shape, names, radius, setback=setback, check=False)
+            result = engine(shape, names, radius, setback=setback, check=False, **options)
         except (BlendError, Part.OCCError) as err:
             error = f"{type(err).__name__}: {err}"
             break
@@ -158,12 +160,87 @@ def table(rows):
     return "\n".join(lines)
 
 
+def _single_stage(make):
+    """A corner-suite case with one centre point (``stages=1``) instead of the default."""
+
+    def factory():
+        label, shape, names, radius, convexity, *rest = make()
+        return (
+            f"{label} (1 stage)",
+            shape,
+            names,
+            radius,
+            convexity,
+            (rest or [None])[0],
+            {"stages": 1},
+        )
+
+    return factory
+
+
+#: the even n >= 6 corners (multi-stage under the default stages="auto") with one stage beside
+MULTISTAGE = [_single_stage(lambda n=n: cases.regular_apex(n)) for n in (6, 8, 12)] + [
+    _single_stage(lambda n=n: cases.irregular_apex(n)) for n in (6, 8)
+]
+
+#: --stages: (label, factory, setback) measured with stages=1 and stages=2 per seam class
+STAGE_CASES = [(f"apex n={n}", lambda n=n: cases.regular_apex(n), None) for n in (6, 8, 12)] + [
+    ("irregular apex n=6", lambda: cases.irregular_apex(6), None),
+    ("irregular apex n=8", lambda: cases.irregular_apex(8), None),
+    ("irregular apex n=8, setback 3", lambda: cases.irregular_apex(8), 3.0),
+    ("irregular apex n=8, setback 4", lambda: cases.irregular_apex(8), 4.0),
+]
+SEAM_CLASSES = (
+    "edge-transitional",
+    "transitional-transitional",
+    "transitional-centre",
+    "centre-centre",
+    "transitional-base",
+)
+
+
+def stage_table():
+    """One stage against two on the same corners: max G1 per seam class, corner time, poles."""
+    head = (
+        "| case | stages | success | E-T (°) | T-T (°) | T-C (°) | C-C (°) | T-base (°) "
+        "| T-base G0 (mm) | centre faces | poles | corner (ms) | blend (ms) |"
+    )
+    lines = [head, "|" + "---|" * 13]
+    errors = []
+    for label, make, setback in STAGE_CASES:
+        _, shape, names, radius, _ = make()
+        for stages in (1, 2):
+            start = time.perf_counter()
+            try:
+                result = freecad_blend.blend(
+                    shape, names, radius, setback=setback, check=False, stages=stages
+                )
+            except (BlendError, Part.OCCError) as err:
+                lines.append(f"| {label} | {stages} | no |" + " - |" * 10)
+                errors.append(f"- {label}, stages={stages}: {err}")
+                continue
+            ms = 1e3 * (time.perf_counter() - start)
+            (rep,) = result.report.vertices.values()
+            meas = rep["measured"]
+            cells = " | ".join(f"{meas[k]['angle']:.2e}" for k in SEAM_CLASSES)
+            lines.append(
+                f"| {label} | {rep['stages']} | {'yes' if _valid(result.shape) else 'no'} | "
+                f"{cells} | {meas['transitional-base']['gap']:.1e} | {rep['faces']['center']} | "
+                f"{rep['poles']} | {1e3 * rep['seconds']:.0f} | {ms:.0f} |"
+            )
+            print(label, stages, "done", file=sys.stderr)
+    return "\n".join(lines + [""] + errors)
+
+
 def main(argv):
     global REPEATS
     if "--repeats" in argv:
         REPEATS = int(argv[argv.index("--repeats") + 1])
+    if "--stages" in argv:
+        print(stage_table())
+        return
     rows = []
-    for factory in cases.ALL:
+    for factory in cases.ALL + MULTISTAGE:
         rows.append(run_case(factory))
         print(rows[-1]["case"], "done", file=sys.stderr)
     print(table(rows))

@@ -5,7 +5,8 @@ blends ``B_1 .. B_n`` stop at their setbacks; ``B_i`` lies between base faces ``
 ``F_{i+1}``. The hole they leave has 2n sides ``P_1, S_2, P_2, ..., P_n, S_1`` and is filled with n
 transitional surfaces ``T_i`` (bounded by ``P_i``, half of ``S_{i+1}``, ``IB_i``, half of ``S_i``;
 each split at u = 1/2, so 2n faces) and n centre surfaces ``Q_i`` (bounded by halves of ``IB_{i-1}``
-and ``IB_i`` and by the centre subdivision curves ``D_{i-1}``, ``D_i``).
+and ``IB_i`` and by the centre subdivision curves ``D_{i-1}``, ``D_i``), plus the bridge patch of a
+two-stage split (below).
 
 Parametrisation used throughout (B-splines of degree p along the internal seams, degree q = 5
 along the springs; polynomial except the first two rows of each T_i, which carry the weights of
@@ -70,8 +71,13 @@ Improvements over the seed, and why:
   gamma on the D seams and the D curves' inner control points are solved for in turn, each pass
   measured, solves whose poles leave the corner rejected. This brings the irregular 6- and 7-edge
   apexes within the G1 figures in one stage.
-* Multi-stage setback for more than five edges is not implemented: an irregular 8-edge apex still
-  misses G1 by degrees and is refused by the caller.
+* Multi-stage setback (the seed's rule for more than five edges, ``setback_centre``): for an even
+  n >= 6 the centre region is split into two groups round two centre points C_1, C_2, joined by
+  one more 4-sided "bridge" patch between the two bounding IB midpoints, so that n + 1 (odd)
+  centre surfaces meet and every interior point has an odd valence or one below six. The
+  bounding midpoints get a half-hexagon tangent star (spokes w +- a/2, gamma = 1 on both), the
+  centre points affine-regular stars of their valences. ``stages="auto"`` (the default) builds
+  it for even n >= 6 and falls back on one centre where its solves miss GOOD_ANGLE.
 """
 
 from __future__ import annotations
