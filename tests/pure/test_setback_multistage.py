@@ -99,6 +99,9 @@ def test_two_stage_corner_is_g1(two_stage):
         gap, angle = measured[kind]
         assert angle <= bound, (label, kind, angle)
         assert gap <= 1e-9, (label, kind, gap)
+    # the spokes, bridge included, are exact (on the symmetric regular apexes this failed by
+    # 0.006-0.03 deg while the solver scaled round-off equality rows up to unit rows)
+    assert measured["centre-centre"][1] <= 1e-6, (label, measured["centre-centre"])
     gap, angle = measured["transitional-base"]
     assert angle <= 0.1 and gap <= 1e-4, (label, gap, angle)
     tw = rep["twist_residual"]
@@ -153,3 +156,17 @@ def test_auto_keeps_the_seed_rule_and_one_stage_matches_the_old_path():
     assert single.report["valences"]["C"] == [6]
     for kind in EXACT:
         assert m_auto[kind][1] <= 1e-3 and m_single[kind][1] <= 1e-3, kind
+
+
+def test_round_off_equality_rows_are_not_scaled_up():
+    """An equality row of round-off zeros (coefficients 1e-17, right-hand side 1e-15) must not
+    become a unit equation: x = 1 stays the solution, not x = 100."""
+    from freecad_blend.kernel.setback_linear import LinearProblem, PointExpr
+
+    lp = LinearProblem()
+    x = lp.point(np.zeros(3))
+    lp.vector_equation(x - PointExpr.fixed(np.ones(3)))
+    lp.vector_equation(x * 1e-17 - PointExpr.fixed(np.full(3, 1e-15)))
+    lp.objective(x, 1e-6)
+    sol = lp.solve()
+    assert np.allclose(sol.points[0], 1.0, atol=1e-9)
