@@ -24,14 +24,6 @@ from freecad_blend.occ import parts  # noqa: E402
 pytestmark = pytest.mark.freecad
 
 RADIUS = 2.0
-#: with vertex_blend at 11f79ea (13:38) one centre-centre seam reaches 0.0109 deg (measured
-#: 13:45), above issue 5's 0.01 deg; strict, so that the fix shows as an unexpected pass
-CENTRE_SEAM_MISS = pytest.mark.xfail(
-    raises=AssertionError,
-    strict=True,
-    reason="a lever centre-centre seam is 0.0109 deg, issue 5 asks 0.01 (vertex_blend 11f79ea)",
-)
-
 _CACHE = {}
 
 
@@ -55,8 +47,9 @@ def test_lever_all_is_one_valid_solid_inside_the_part():
     assert len(result.faces["edge_blend"]) == 20
 
 
-@CENTRE_SEAM_MISS
 def test_lever_all_seams_meet_issue_5():
+    # was a strict xfail (one centre-centre seam at 0.0109 deg with vertex_blend 11f79ea); met
+    # since the solver stopped scaling round-off equality rows to unit rows (multi-stage work)
     _, result = _lever_all()
     checks.assert_seams(result)
 
