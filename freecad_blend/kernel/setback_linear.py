@@ -19,6 +19,14 @@ import numpy as np
 
 __all__ = ["LinearProblem", "PointExpr", "Solution", "apply", "combine"]
 
+#: singular values of the (row-normalised) equality matrix below this fraction of the largest
+#: count as rank deficiency. Directions with smaller singular values are nearly redundant
+#: restatements of other equations (the same condition written at a vertex by several seams);
+#: solving along them amplifies their small inconsistencies by 1 / sigma: on the irregular
+#: 8-edge apex three of them (2e-8 .. 3e-10 relative) pushed a transitional surface's poles 75
+#: hole radii out and its base point 0.17 mm off G1; with 1e-7 the corner measures 3.7e-4 deg.
+RANK_TOLERANCE = 1e-7
+
 
 class PointExpr:
     """``sum_k coeff_k * X_k + const``: an affine combination of unknown 3-D points ``X_k``."""
@@ -192,7 +200,7 @@ class LinearProblem:
         # minimised over y. The equations repeat at the vertices, where several seams state the
         # same condition, so the rank is found from the singular values.
         _, sv, vt = np.linalg.svd(e_s, full_matrices=e_s.shape[0] < n)
-        rank = int(np.sum(sv > 1e-11 * (sv[0] if sv.size else 1.0)))
+        rank = int(np.sum(sv > RANK_TOLERANCE * (sv[0] if sv.size else 1.0)))
         u_r = e_s @ vt[:rank].T / sv[:rank]
         z0 = vt[:rank].T @ ((u_r.T @ f_s) / sv[:rank])
         null = vt[rank:].T
