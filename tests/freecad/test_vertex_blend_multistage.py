@@ -21,15 +21,12 @@ from freecad_blend.kernel.setback_centre import group_sizes, valence_ok  # noqa:
 
 EXACT = ("edge-transitional", "transitional-transitional", "transitional-centre", "centre-centre")
 
-# the irregular 8-edge apex at setback 4 mm: at its default (2.25 mm) one base point fails with
-# one and with two stages alike (its spring/IB network, not the centre; see docs/vertex-blends.md);
-# 3 mm meets the figures too, but only after about two minutes of D-curve passes
 CASES = {
     "apex n=6": (lambda: cases.regular_apex(6), None),
     "apex n=8": (lambda: cases.regular_apex(8), None),
     "apex n=12": (lambda: cases.regular_apex(12), None),
     "irregular n=6": (lambda: cases.irregular_apex(6), None),
-    "irregular n=8": (lambda: cases.irregular_apex(8), 4.0),
+    "irregular n=8": (lambda: cases.irregular_apex(8), None),
 }
 
 

@@ -49,15 +49,15 @@ def _corner(normals, radius, setback, stages):
     return corner, measure_corner(corner, ends, faces)
 
 
-# (label, normals, radius, setback, bound on the exactly-G1 seams in deg). The irregular 8-edge
-# apex is taken at setback 3: at the corner suite's default 2.25 one base point (m_6) fails with
-# one and with two stages alike (the spring/IB network there, not the centre; see the docs)
+# (label, normals, radius, setback, bound on the exactly-G1 seams in deg); the irregular apexes at
+# the corner suite's default setback (1.5 r), the 8-edge one also at 3 mm
 CASES = {
     "regular 6": (regular_apex_normals(6, 45), 1.0, 3.0, 1e-3),
     "regular 8": (regular_apex_normals(8, 45), 1.0, 3.0, 1e-3),
     "regular 12": (regular_apex_normals(12, 45), 1.0, 3.0, 1e-3),
     "irregular 6": (irregular_normals(6), 1.5, 2.25, 1e-3),
-    "irregular 8": (irregular_normals(8), 1.5, 3.0, 0.01),
+    "irregular 8": (irregular_normals(8), 1.5, 2.25, 5e-3),
+    "irregular 8, setback 3": (irregular_normals(8), 1.5, 3.0, 0.01),
 }
 
 
