@@ -162,6 +162,9 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         ``report.vertices["virtual"]`` names the consumed face(s) and the virtual vertex. True
         forces it where none is found (all the edges round one virtual vertex, or BlendError
         naming the edges or the face and why not); False never looks for one.
+        ``stages`` ("auto", 1 or 2) the centre split of the vertex blends (two centre points and
+        a bridge patch for an even number >= 6 of edges under "auto", the seed's multi-stage
+        setback; :func:`freecad_blend.occ.vertex_blend.blend_vertex`).
     Raises BlendError naming the edge or vertex and the reason.
     """
     virtual = options.pop("virtual_vertex", None)
@@ -305,6 +308,7 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         edge_blend_of,
         vertex_module,
         tolerance,
+        options.get("stages", "auto"),
     )
 
     while True:
@@ -388,6 +392,7 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
                 edge_blend_of,
                 vertex_module,
                 tolerance,
+                options.get("stages", "auto"),
             )
             for vname, listed in earlier.items():
                 tries[vname] = listed + [t for t in tries[vname] if t not in listed]
@@ -511,7 +516,9 @@ def _virtual_corners(shape, edges, radius):
     return find_virtual_corners(shape, _edge_names(shape, edges), radius)
 
 
-def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_module, tol):
+def _corners(
+    shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_module, tol, stages="auto"
+):
     """Build the vertex blend of every corner; returns ({vertex: VertexBlend}, {vertex: tries}).
 
     Where the setback is the default (``defaulted``) and the corner fails (refused: a spring
@@ -584,7 +591,7 @@ def _corners(shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_
         ends = [end for n in corners[vname] for end in blends[n].ends if end.vertex == vname]
         try:
             try:
-                built[vname] = vb_mod.blend_vertex(shape, vname, ends, tolerance=tol)
+                built[vname] = vb_mod.blend_vertex(shape, vname, ends, tolerance=tol, stages=stages)
             except Part.OCCError as exc:  # OCCT's own failures get the place named, like ours
                 raise BlendError(
                     f"{vname}: the corner of {', '.join(corners[vname])} could not be built "
