@@ -124,7 +124,10 @@ def pid_alive(pid):
 
 def check_whole_solid_preview(results, doc):
     """A whole box: the preview runs while a 20 ms timer keeps ticking; a change supersedes it."""
-    box = add_part(doc, "WholeBox", Part.makeBox(10, 10, 10))
+    # a stepped block (24 sharp edges, 16 corners, four of them mixed): its whole-solid blend
+    # takes long enough (1.5 s in-process on 2 cores) for a change to catch it running
+    stepped = Part.makeBox(20, 20, 10).fuse(Part.makeBox(10, 10, 8, V(5, 5, 10)))
+    box = add_part(doc, "WholeBox", stepped.removeSplitter())
     before = state(doc)
     panel = open_panel(base=box)
     answers = []
@@ -136,7 +139,7 @@ def check_whole_solid_preview(results, doc):
     panel.whole_solid.setChecked(True)
     results["whole_busy_started"] = wait_until(lambda: panel.preview_busy, 5)
     # Let it run a moment, then change the radius: the running preview is superseded.
-    wait(600)
+    wait(150)
     first = panel.preview_process.serial
     results["whole_ticks_first_600ms"] = ticker.count
     panel.radius.setValue(0.8)

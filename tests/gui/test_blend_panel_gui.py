@@ -66,11 +66,11 @@ def test_whole_solid_preview_runs_while_the_event_loop_keeps_going(session):
     assert session["whole_busy_labels"] == ["Computing the"]
     assert session["whole_elapsed_label_changes"] >= 5
     result = session["whole_result"]
-    # A 10 mm box, every edge: 12 edge blends, 8 three-edged corners of 3 transitional and
-    # 3 centre faces each.
-    assert result["faces"] == 12 + 8 * (3 + 3)
+    # The stepped block, every edge: 24 edge blends, 16 three-edged corners of 3 transitional
+    # and 3 centre faces each.
+    assert result["faces"] == 24 + 16 * (3 + 3)
     assert result["triangles"] > 1000
-    assert session["whole_label"].startswith("Preview: 60 blend faces, ")
+    assert session["whole_label"].startswith("Preview: 120 blend faces, ")
     assert session["whole_node_in_graph"] is True
     assert session["whole_bar_hidden"] is True
     assert session["whole_doc_unchanged"] is True
