@@ -7,7 +7,9 @@ below the smallest practical one is refused with that setback as the suggestion 
 grown. The default setback follows the corner's geometry (at least 1.25 x the smallest practical
 setback estimated from the face normals) and is reported per vertex; the search that grows it
 x1.5 while the corner misses the figures, and keeps the best built try when none meets them, is
-tested on real box corners with the figures made to miss.
+tested on real box corners with the figures made to miss. The issue's mixed cases (the dart, the
+8-edge star 4 + 4, the 6-edge star 3 + 3) blend through the default: the search also grows a
+default setback whose corner meets the seam figures but whose solid fails OCCT's check.
 """
 
 import math
@@ -168,3 +170,34 @@ def test_without_a_setback_meeting_the_figures_the_best_built_try_is_kept(monkey
     assert len(tries) in (3, 4) and tries[-1][1] == "kept as the best try: made to miss"
     assert result.report.setbacks[vname] == tries[-1][0]
     assert tries[-1][0] in (tries[0][0], tries[1][0], tries[2][0])
+
+
+@pytest.mark.freecad
+@pytest.mark.parametrize(
+    "make, edges, centre_faces",
+    [
+        # the dart: 3 convex + 1 concave, one centre point
+        (cases.dart, 4, 4),
+        # the 8-edge star: 4 convex + 4 concave alternating, two centre points and a bridge
+        (lambda: cases.star(4), 8, 9),
+        # the 6-edge star: 3 + 3, two centre points and a bridge
+        (lambda: cases.star(3), 6, 7),
+    ],
+    ids=["dart", "star 8", "star 6"],
+)
+def test_mixed_corner_through_the_default_setback(make, edges, centre_faces):
+    """The issue's mixed-convexity cases with no setback given: the default search ends at a
+    setback whose corner meets the figures and whose solid passes OCCT's check (the star's first
+    corner that meets the seam figures folds into itself, which only the solid's check shows)."""
+    label, shape, names, radius, _ = make()
+    result = freecad_blend.blend(shape, names, radius)
+    rep = _check(result)
+    assert rep["edges"] == edges
+    assert rep["faces"]["center"] == centre_faces
+    assert rep["setback_source"] == "default"
+    # the setback used is above the smallest practical one, and the search is reported
+    (vname,) = result.report.vertices
+    smallest = vertex_blend.smallest_setback(shape, vname, {n: RadiusLaw(radius) for n in names})
+    assert rep["setback"] > smallest
+    assert rep["setback_tries"][-1] == (pytest.approx(rep["setback"]), "ok")
+    assert result.report.setbacks[vname] == pytest.approx(rep["setback"])
