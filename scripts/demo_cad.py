@@ -79,6 +79,25 @@ def pentagonal_pyramid(radius=20.0, height=18.0):
     return Part.makeSolid(Part.makeShell(faces))
 
 
+def star_pyramid(points=4, outer=20.0, inner=6.0, height=12.0):
+    """A star-shaped pyramid: its apex has 2 x points edges, alternately convex and concave."""
+    ring = [
+        App.Vector(
+            (outer if k % 2 == 0 else inner) * math.cos(math.pi * k / points),
+            (outer if k % 2 == 0 else inner) * math.sin(math.pi * k / points),
+            0,
+        )
+        for k in range(2 * points)
+    ]
+    apex = App.Vector(0, 0, height)
+    n = len(ring)
+    faces = [Part.Face(Part.makePolygon(ring + [ring[0]]))]
+    faces += [
+        Part.Face(Part.makePolygon([ring[k], ring[(k + 1) % n], apex, ring[k]])) for k in range(n)
+    ]
+    return Part.makeSolid(Part.makeShell(faces))
+
+
 def face_roles(result):
     """The role ("base", "edge_blend", "transitional", "center") of each face of result.shape."""
     roles = []
@@ -103,6 +122,8 @@ def corners(doc):
             3.0,
         ),
         ("pentagonal apex, 5 convex", pentagonal_pyramid(), (0, 0, 18), 2.0),
+        # mixed convexity and the seed's multi-stage split (two centre points and a bridge patch)
+        ("star apex, 4 convex + 4 concave", star_pyramid(), (0, 0, 12), 1.0),
     ]
     rows, roles = [], {}
     for k, (title, shape, point, radius) in enumerate(cases):
