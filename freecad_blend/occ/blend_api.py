@@ -299,17 +299,21 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     blends: dict[str, EdgeBlend] = {n: edge_blend_of(n) for n in names}
     for vname, joint in joints.items():
         _check_joint_sections(vname, [blends[n] for n in joint.edges], tolerance)
-    vertex_blends, tries = _corners(
-        shape,
-        corners,
-        blends,
-        setbacks_by_vertex,
-        defaulted,
-        edge_blend_of,
-        vertex_module,
-        tolerance,
-        options.get("stages", "auto"),
-    )
+
+    def build_corners():
+        return _corners(
+            shape,
+            corners,
+            blends,
+            setbacks_by_vertex,
+            defaulted,
+            edge_blend_of,
+            vertex_module,
+            tolerance,
+            options.get("stages", "auto"),
+        )
+
+    vertex_blends, tries = build_corners()
 
     while True:
         data = AssemblyInput(removed_edges=set(names))
@@ -383,17 +387,7 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
                 for n in corners[vname]:
                     blends[n] = edge_blend_of(n)
             earlier = tries
-            vertex_blends, tries = _corners(
-                shape,
-                corners,
-                blends,
-                setbacks_by_vertex,
-                defaulted,
-                edge_blend_of,
-                vertex_module,
-                tolerance,
-                options.get("stages", "auto"),
-            )
+            vertex_blends, tries = build_corners()
             for vname, listed in earlier.items():
                 tries[vname] = listed + [t for t in tries[vname] if t not in listed]
     roles["base"] = [solid_face for solid_face in _base_faces(solid, roles)]
