@@ -444,6 +444,14 @@ class NurbsSurface:
         length = np.linalg.norm(n, axis=1, keepdims=True)
         return n / np.where(length > 0.0, length, 1.0)
 
+    def points_normals(self, u, v) -> tuple[np.ndarray, np.ndarray]:
+        """``evaluate`` and ``normal`` at (u, v) from one evaluation of the first derivatives:
+        ((k, 3), (k, 3)) float64."""
+        d = self.derivatives(u, v, 1)
+        n = np.cross(d[:, 1, 0, :], d[:, 0, 1, :])
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        return d[:, 0, 0, :], n / np.where(length > 0.0, length, 1.0)
+
     def iso_u(self, u: float) -> NurbsCurve:
         """The iso-parametric curve u = const (a curve in v)."""
         hom = self.homogeneous()

@@ -1126,12 +1126,15 @@ def _foot_parameters(end: CornerEnd, points: np.ndarray) -> np.ndarray:
     """Parameters on the profile of ``end`` closest to ``points`` (k, 3): dense search + Newton."""
     grid = np.linspace(0.0, 1.0, 401)
     dense, _, _ = end.sample(grid)
-    d2 = np.sum((points[:, None, :] - dense[None, :, :]) ** 2, axis=2)
+    # squared distances as |p|^2 - 2 p.q + |q|^2 (one matrix product, no (k, 401, 3) array)
+    d2 = np.sum(dense * dense, axis=1)[None, :] - 2.0 * (points @ dense.T)
     u = grid[np.argmin(d2, axis=1)]
+    k = u.shape[0]
+    h = 1e-6
     for _ in range(6):
-        pts, du, _ = end.sample(u)
-        h = 1e-6
-        pts_h, du_h, _ = end.sample(np.clip(u + h, 0.0, 1.0))
+        # the profile at u and at u + h in one evaluation (the same values as two)
+        pts, du_both, _ = end.sample(np.concatenate([u, np.clip(u + h, 0.0, 1.0)]))
+        pts, du, du_h = pts[:k], du_both[:k], du_both[k:]
         ddu = (du_h - du) / h
         r = pts - points
         step = np.sum(r * du, axis=1) / (np.sum(du * du, axis=1) + np.sum(r * ddu, axis=1))
@@ -1159,32 +1162,38 @@ def measure_corner(corner: SetbackCorner, ends, faces, samples: int = 60) -> dic
         sa_, sb_ = patches[pa][ia], patches[pb][ib_]
         ua, va = _side_params(sa_, sa, t)
         ub, vb = _side_params(sb_, sb, t[::-1] if rev else t)
-        pa_pts, pb_pts = sa_.evaluate(ua, va), sb_.evaluate(ub, vb)
-        ang = _angle(sa_.normal(ua, va), sb_.normal(ub, vb))
+        (pa_pts, na), (pb_pts, nb) = sa_.points_normals(ua, va), sb_.points_normals(ub, vb)
+        ang = _angle(na, nb)
         record(kind, np.linalg.norm(pa_pts - pb_pts, axis=1).max(), ang.max())
     n = len(ends)
     for i, end in enumerate(ends):
+        # both halves' profile rows against the edge blend in one foot-point search
+        halves = corner.transitional[2 * i : 2 * i + 2]
+        params = [_side_params(tr, "v0", t) for tr in halves]
+        rows, row_normals = zip(
+            *(tr.points_normals(u, v) for tr, (u, v) in zip(halves, params, strict=True)),
+            strict=True,
+        )
+        k = t.shape[0]
+        pts_all, du, cr = end.sample(_foot_parameters(end, np.concatenate(rows)))
+        nb_all = np.cross(du, cr)
+        nb_all /= np.linalg.norm(nb_all, axis=1, keepdims=True)
         for h in range(2):
-            tr = corner.transitional[2 * i + h]
-            u, v = _side_params(tr, "v0", t)
-            row = tr.evaluate(u, v)
-            uu = _foot_parameters(end, row)
-            pts, du, cr = end.sample(uu)
-            nb = np.cross(du, cr)
-            nb /= np.linalg.norm(nb, axis=1, keepdims=True)
+            tr, row = halves[h], rows[h]
+            pts, nb = pts_all[h * k : (h + 1) * k], nb_all[h * k : (h + 1) * k]
             record(
                 "edge-transitional",
                 np.linalg.norm(row - pts, axis=1).max(),
-                _angle(tr.normal(u, v), nb).max(),
+                _angle(row_normals[h], nb).max(),
             )
             side = "u0" if h == 0 else "u1"
             face = faces[i] if h == 0 else faces[(i + 1) % n]
             u, v = _side_params(tr, side, t)
-            pts = tr.evaluate(u, v)
+            pts, tr_normals = tr.points_normals(u, v)
             closest, normals = face.project(pts)
             record(
                 "transitional-base",
                 np.linalg.norm(pts - closest, axis=1).max(),
-                _angle(tr.normal(u, v), normals).max(),
+                _angle(tr_normals, normals).max(),
             )
     return out
