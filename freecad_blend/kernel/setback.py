@@ -1074,14 +1074,16 @@ def _g1_residuals(sol, seam_eqs, prod, p, g) -> dict:
         gam = _gamma_values(sol, ids)
         cprime = np.array([sol.value(e) for e in cprime_exprs])
         b_vals = np.array([sol.value(e) for e in b_exprs])
+        # the seam's normals at the coefficients' parameters kk / deg, all at once
+        tk = np.arange(deg + 1) / deg
+        normals = np.cross(bezier.evaluate(cprime, tk), bezier.evaluate(b_vals, tk))
+        normals /= np.maximum(np.linalg.norm(normals, axis=1), 1e-300)[:, None]
+        resid = np.array([sol.value(ea[kk]) + sol.value(eb[kk]) for kk in range(deg + 1)])
+        resid -= np.einsum("l,klj,jd->kd", gam, prod, cprime)
+        along = np.abs(np.sum(resid * normals, axis=1))
         for kk in range(deg + 1):
-            r = sol.value(ea[kk]) + sol.value(eb[kk])
-            r -= np.einsum("l,lj,jd->d", gam, prod[kk], cprime)
-            tk = np.array([kk / deg])
-            normal = np.cross(bezier.evaluate(cprime, tk)[0], bezier.evaluate(b_vals, tk)[0])
-            normal /= max(np.linalg.norm(normal), 1e-300)
             tag = tag0 if kk <= 1 else (tag1 if kk >= deg - 1 else ("seam", name))
-            out[tag] = max(out.get(tag, 0.0), abs(float(r @ normal)))
+            out[tag] = max(out.get(tag, 0.0), float(along[kk]))
     return out
 
 
@@ -1144,6 +1146,33 @@ def _foot_parameters(end: CornerEnd, points: np.ndarray) -> np.ndarray:
     return u
 
 
+class _PatchSamples:
+    """Points and unit normals of the corner's patches at requested (u, v) rows, evaluated with
+    one call per patch (the same values as one call per row: the evaluators work per point)."""
+
+    def __init__(self, patches: dict):
+        self.patches = patches
+        self.wanted: dict = {}  # patch key -> [(u, v), ...]
+        self.values: dict = {}  # patch key -> (points, normals) of all its rows
+
+    def want(self, key, side: str, t: np.ndarray):
+        """Ask for the side ``side`` of patch ``key`` at ``t``; returns a handle for ``get``."""
+        rows = self.wanted.setdefault(key, [])
+        rows.append(_side_params(self.patches[key[0]][key[1]], side, t))
+        return key, len(rows) - 1, t.shape[0]
+
+    def evaluate(self) -> None:
+        for key, rows in self.wanted.items():
+            u = np.concatenate([r[0] for r in rows])
+            v = np.concatenate([r[1] for r in rows])
+            self.values[key] = self.patches[key[0]][key[1]].points_normals(u, v)
+
+    def get(self, handle):
+        key, row, k = handle
+        pts, nrm = self.values[key]
+        return pts[row * k : (row + 1) * k], nrm[row * k : (row + 1) * k]
+
+
 def measure_corner(corner: SetbackCorner, ends, faces, samples: int = 60) -> dict:
     """Sample every seam of a corner: the largest G0 gap (mm) and G1 angle (deg) per seam kind.
 
@@ -1151,45 +1180,49 @@ def measure_corner(corner: SetbackCorner, ends, faces, samples: int = 60) -> dic
     (B_i against T_i's row v = 0) and "transitional-base" (against the base surface's normal).
     """
     t = np.linspace(0.0, 1.0, samples)
-    patches = {"T": corner.transitional, "Q": corner.center}
+    grid = _PatchSamples({"T": corner.transitional, "Q": corner.center})
     out: dict = {}
 
     def record(kind, gap, angle):
         g, a = out.get(kind, (0.0, 0.0))
         out[kind] = (max(g, float(gap)), max(a, float(angle)))
 
-    for kind, (pa, ia), sa, (pb, ib_), sb, rev in corner.seams:
-        sa_, sb_ = patches[pa][ia], patches[pb][ib_]
-        ua, va = _side_params(sa_, sa, t)
-        ub, vb = _side_params(sb_, sb, t[::-1] if rev else t)
-        (pa_pts, na), (pb_pts, nb) = sa_.points_normals(ua, va), sb_.points_normals(ub, vb)
-        ang = _angle(na, nb)
-        record(kind, np.linalg.norm(pa_pts - pb_pts, axis=1).max(), ang.max())
+    # every row of every patch first, then one evaluation per patch
+    seam_rows = [
+        (kind, grid.want(a, sa, t), grid.want(b, sb, t[::-1] if rev else t))
+        for kind, a, sa, b, sb, rev in corner.seams
+    ]
     n = len(ends)
+    end_rows = [
+        [
+            (
+                grid.want(("T", 2 * i + h), "v0", t),
+                grid.want(("T", 2 * i + h), "u0" if h == 0 else "u1", t),
+            )
+            for h in range(2)
+        ]
+        for i in range(n)
+    ]
+    grid.evaluate()
+    for kind, row_a, row_b in seam_rows:
+        (pa_pts, na), (pb_pts, nb) = grid.get(row_a), grid.get(row_b)
+        record(kind, np.linalg.norm(pa_pts - pb_pts, axis=1).max(), _angle(na, nb).max())
+    k = t.shape[0]
     for i, end in enumerate(ends):
         # both halves' profile rows against the edge blend in one foot-point search
-        halves = corner.transitional[2 * i : 2 * i + 2]
-        params = [_side_params(tr, "v0", t) for tr in halves]
-        rows, row_normals = zip(
-            *(tr.points_normals(u, v) for tr, (u, v) in zip(halves, params, strict=True)),
-            strict=True,
-        )
-        k = t.shape[0]
+        rows, row_normals = zip(*(grid.get(profile) for profile, _ in end_rows[i]), strict=True)
         pts_all, du, cr = end.sample(_foot_parameters(end, np.concatenate(rows)))
         nb_all = np.cross(du, cr)
         nb_all /= np.linalg.norm(nb_all, axis=1, keepdims=True)
         for h in range(2):
-            tr, row = halves[h], rows[h]
             pts, nb = pts_all[h * k : (h + 1) * k], nb_all[h * k : (h + 1) * k]
             record(
                 "edge-transitional",
-                np.linalg.norm(row - pts, axis=1).max(),
+                np.linalg.norm(rows[h] - pts, axis=1).max(),
                 _angle(row_normals[h], nb).max(),
             )
-            side = "u0" if h == 0 else "u1"
             face = faces[i] if h == 0 else faces[(i + 1) % n]
-            u, v = _side_params(tr, side, t)
-            pts, tr_normals = tr.points_normals(u, v)
+            pts, tr_normals = grid.get(end_rows[i][h][1])
             closest, normals = face.project(pts)
             record(
                 "transitional-base",

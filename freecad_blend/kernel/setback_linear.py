@@ -213,12 +213,22 @@ class LinearProblem:
 
     @staticmethod
     def _vector_rows(target: _Rows, expr: PointExpr, scalar_terms, extra) -> None:
+        # the three coordinate rows at once (the same triplets, in the same order, as three
+        # ``_Rows.add`` calls of ``_expr_cols``)
+        base = [3 * k for k in expr.terms]
+        coeffs = list(expr.terms.values())
+        s_cols = [-sid - 1 for sid, _ in scalar_terms]
+        width = len(base) + len(s_cols)
+        first = len(target.rhs)
+        const = expr.const.tolist()
         for c in range(3):
-            cols, vals = _expr_cols(expr, c)
-            for sid, vec in scalar_terms:
-                cols.append(-sid - 1)
-                vals.append(float(vec[c]))
-            target.add(cols, vals, -float(expr.const[c]), extra)
+            target.rows.extend([first + c] * width)
+            target.cols.extend([b + c for b in base] if c else base)
+            target.cols.extend(s_cols)
+            target.vals.extend(coeffs)
+            target.vals.extend([float(vec[c]) for _, vec in scalar_terms])
+            target.rhs.append(-const[c])
+            target.extra.append(extra)
 
     @staticmethod
     def _plane_row(target: _Rows, expr: PointExpr, normal, extra) -> None:
