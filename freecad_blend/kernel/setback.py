@@ -1125,19 +1125,29 @@ def _angle(n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
 
 
 def _foot_parameters(end: CornerEnd, points: np.ndarray) -> np.ndarray:
-    """Parameters on the profile of ``end`` closest to ``points`` (k, 3): dense search + Newton."""
+    """Parameters on the profile of ``end`` closest to ``points`` (k, 3): dense search + Newton.
+
+    The profile is the edge blend's iso-curve at ``v_end``, evaluated as a curve (the same
+    points as ``end.sample``, without the surface's v direction), with its exact second
+    derivative in the Newton steps.
+    """
+    curve = end.surface.iso_v(end.v_end)
+    lo, hi = end.surface.domain_u
+    span = hi - lo
+    sign = -1.0 if end.u_flipped else 1.0
+
+    def profile(u):
+        s = (1.0 - u) if end.u_flipped else u
+        d = curve.derivatives(lo + span * np.clip(s, 0.0, 1.0), 2)
+        return d[:, 0], d[:, 1] * (span * sign), d[:, 2] * (span * span)
+
     grid = np.linspace(0.0, 1.0, 401)
-    dense, _, _ = end.sample(grid)
+    dense = profile(grid)[0]
     # squared distances as |p|^2 - 2 p.q + |q|^2 (one matrix product, no (k, 401, 3) array)
     d2 = np.sum(dense * dense, axis=1)[None, :] - 2.0 * (points @ dense.T)
     u = grid[np.argmin(d2, axis=1)]
-    k = u.shape[0]
-    h = 1e-6
     for _ in range(6):
-        # the profile at u and at u + h in one evaluation (the same values as two)
-        pts, du_both, _ = end.sample(np.concatenate([u, np.clip(u + h, 0.0, 1.0)]))
-        pts, du, du_h = pts[:k], du_both[:k], du_both[k:]
-        ddu = (du_h - du) / h
+        pts, du, ddu = profile(u)
         r = pts - points
         step = np.sum(r * du, axis=1) / (np.sum(du * du, axis=1) + np.sum(r * ddu, axis=1))
         u = np.clip(u - step, 0.0, 1.0)
