@@ -410,17 +410,29 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     return BlendResult(shape=solid, faces=roles, report=report, blends=blends)
 
 
+#: mixed corners with this many edges or more get the solid's BOP check at a default setback:
+#: the folds it catches were measured on the dart (4 edges, 6-9 mm) and the stars (6 and 8
+#: edges); on three-edge mixed corners (the L-block, the bracket's) none was seen, and the check
+#: cost 60 % of the L-block's blend (115-190 ms), so they keep the face-by-face check only
+MIXED_CHECK_EDGES = 4
+
+
 def _mixed(corner_edges, blends) -> bool:
     return len({bool(blends[n].info.get("convex", True)) for n in corner_edges}) > 1
 
 
 def _check_mixed_corners(solid, corners, blends, defaulted):
     """BOP check of the solid where a corner at its default setback mixes convex and concave
-    edges: there the patches of a corner that meets every seam figure can still fold into each
-    other (measured: the 8-edge star at 3.5 mm, G1 1.3e-5 deg, 'BOPAlgo SelfIntersect' on four
-    centre faces), which only the check of the whole solid shows. Raises BlendError naming the
+    edges (and has MIXED_CHECK_EDGES or more): there the patches of a corner that meets every
+    seam figure can still fold into each other (measured: the 8-edge star at 3.5 mm, G1 1.3e-5
+    deg, 'BOPAlgo SelfIntersect' on four centre faces), which only the check of the whole solid
+    shows. Raises BlendError naming the
     corners; other results are not checked here (the check costs about as much as the blend)."""
-    suspects = sorted(v for v in defaulted if v in corners and _mixed(corners[v], blends))
+    suspects = sorted(
+        v
+        for v in defaulted
+        if v in corners and len(corners[v]) >= MIXED_CHECK_EDGES and _mixed(corners[v], blends)
+    )
     if not suspects:
         return
     try:
