@@ -181,12 +181,15 @@ def rebuild_face(face, edges, *, tol=1e-7, wires=()):
     (outer, outer_kept), holes = all_wires[0], all_wires[1:]
     orig_area = face.Area
     planar = isinstance(face.Surface, Part.Plane)
+    surface = face.Surface
+    if isinstance(surface, Part.Sphere) and not wires:
+        surface = _sphere_away_from_poles(surface, edges)
     best = None
     for rev_outer in (False, True) if not outer_kept else (False,):
         for rev_holes in (False, True):
             try:
                 w0 = outer.reversed() if rev_outer else outer
-                f = Part.Face(face.Surface, w0)
+                f = Part.Face(surface, w0)
                 if holes:
                     f.cutHoles([h.reversed() if rev_holes and not kept else h for h, kept in holes])
                 # on a plane OCCT computes the pcurves itself; elsewhere ShapeFix projects them
@@ -214,15 +217,79 @@ def rebuild_face(face, edges, *, tol=1e-7, wires=()):
     if best is None:
         raise BlendError("a trimmed base face could not be rebuilt from its new boundary")
     f = best[1]
-    # keep the original outward orientation
+    # keep the original outward orientation (compared at one point of the new face: its surface
+    # may be parametrised differently, see _sphere_away_from_poles)
     u0, u1, v0, v1 = f.ParameterRange
-    for uu, vv in ((0.5 * (u0 + u1), 0.5 * (v0 + v1)), (u0 * 0.7 + u1 * 0.3, v0 * 0.7 + v1 * 0.3)):
-        n_new = arr(f.normalAt(uu, vv))
-        n_old = arr(face.normalAt(uu, vv))
-        if float(np.dot(n_new, n_old)) < 0:
-            f.reverse()
-        break
+    uu, vv = 0.5 * (u0 + u1), 0.5 * (v0 + v1)
+    n_new = arr(f.normalAt(uu, vv))
+    n_old = arr(face.normalAt(*face.Surface.parameter(f.valueAt(uu, vv))))
+    if float(np.dot(n_new, n_old)) < 0:
+        f.reverse()
     return f
+
+
+POLE_ANGLE = 20.0
+"""A sphere face's new boundary passing closer than this (degrees) to a pole of its surface, with
+no pole edge left in it, is rebuilt on the same sphere parametrised with its poles elsewhere."""
+
+
+def _sphere_away_from_poles(sphere, edges):
+    """``sphere``, or the same sphere with its axis turned so that the new boundary ``edges`` stay
+    away from its poles and its seam, when they pass near a pole that is no longer a boundary.
+
+    ShapeFix projects the pcurves of the new edges on the sphere's (u, v); near a pole u turns fast
+    along a curve and its approximation misses (measured on the sphere octant, whose meridian blend
+    runs into the pole: the contact curve passes 6.4 deg from it and its pcurve was 2.6e-3 mm off
+    the 3D curve, so ``check(True)`` failed and the checker measured a 5.2e-4 mm gap on that seam).
+    The new axis is perpendicular to the boundary's mean direction ``c`` (the one, every 5 deg,
+    whose poles are farthest from the boundary) and the seam is the meridian opposite ``c``. The
+    sphere is kept where the boundary runs through a pole (a pole edge), is not within one
+    hemisphere, or would come no farther from the new poles.
+    """
+    if any(e.Degenerated for e in edges):
+        return sphere
+    centre = arr(sphere.Center)
+    axis = arr(sphere.Axis)
+    dirs = []
+    for e in edges:
+        pts = np.array([arr(p) for p in e.discretize(48)]) - centre
+        dirs.append(pts / np.linalg.norm(pts, axis=1)[:, None])
+    dirs = np.concatenate(dirs)
+    old_reach = float(np.abs(dirs @ axis).max())
+    if old_reach < np.cos(np.radians(POLE_ANGLE)):
+        return sphere
+    c = dirs.mean(axis=0)
+    c /= np.linalg.norm(c)
+    if float((dirs @ c).min()) <= 0.05:
+        return sphere
+    e1 = np.cross(c, axis if abs(float(c @ axis)) < 0.9 else np.array([1.0, 0.0, 0.0]))
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(c, e1)
+    angles = np.radians(np.arange(0.0, 180.0, 5.0))
+    axes = np.cos(angles)[:, None] * e1 + np.sin(angles)[:, None] * e2
+    reach = np.abs(dirs @ axes.T).max(axis=0)
+    k = int(np.argmin(reach))
+    if reach[k] >= old_reach:
+        return sphere
+    z_new = axes[k]
+    x_new = -c
+    x_old = arr(sphere.value(0.0, 0.0)) - centre
+    x_old /= np.linalg.norm(x_old)
+    frame_old = np.column_stack([x_old, np.cross(axis, x_old), axis])
+    frame_new = np.column_stack([x_new, np.cross(z_new, x_new), z_new])
+    rot = frame_new @ frame_old.T
+    shift = centre - rot @ centre
+    m = np.eye(4)
+    m[:3, :3] = rot
+    m[:3, 3] = shift
+    turned = sphere.copy()
+    turned.transform(FreeCAD.Matrix(*(float(x) for x in m.ravel())))
+    log.debug(
+        "sphere face rebuilt with its axis turned: boundary %.1f deg from a pole, now %.1f deg",
+        np.degrees(np.arccos(min(1.0, old_reach))),
+        np.degrees(np.arccos(min(1.0, float(reach[k])))),
+    )
+    return turned
 
 
 def _without_isolated_poles(edges, tol):
@@ -337,10 +404,40 @@ def _closed_solid(solid, tolerance):
     # ShapeFix computes the pcurves of the contact edges on the base faces by projection; the
     # contact curves are within the fit tolerance (0.2 * tolerance) of the base surfaces, so the
     # edges carry that tolerance (without it the BOP check reports InvalidCurveOnSurface)
-    edge_tol = max(0.2 * tolerance, max(e.Tolerance for e in solid.Edges))
+    edge_tol = max(
+        0.2 * tolerance, max(e.Tolerance for e in solid.Edges), _pcurve_gap(solid, tolerance)
+    )
     solid.fixTolerance(edge_tol, Part.Edge)
     solid.fixTolerance(edge_tol, Part.Vertex)
     return solid
+
+
+def _pcurve_gap(solid, tolerance, samples=64):
+    """The largest distance, below ``tolerance``, between an edge of an analytic curved face
+    (sphere, cone, cylinder, torus) and that face's surface along the edge's pcurve, at the same
+    parameter (what the BOP check measures against the edge's tolerance).
+
+    ShapeFix approximates those pcurves by a cubic through about 25 projected points: measured on
+    the sphere octant at setback 4 mm, 3.3e-5 and 4.7e-5 mm on the two contact curves, above their
+    2.3e-5 mm tolerance (``check(True)`` failed). Planes and the B-spline faces' own boundaries
+    have exact pcurves and are skipped; a larger gap is left for the check to report.
+    """
+    worst = 0.0
+    for face in solid.Faces:
+        surf = face.Surface
+        if isinstance(surf, (Part.Plane, Part.BSplineSurface)):
+            continue
+        for edge in face.Edges:
+            if edge.Degenerated:
+                continue
+            c2d, a, b = face.curveOnSurface(edge)
+            gap = 0.0
+            for t in np.linspace(a, b, samples):
+                uv = c2d.value(float(t))
+                gap = max(gap, (surf.value(uv.x, uv.y) - edge.valueAt(float(t))).Length)
+            if gap < tolerance:
+                worst = max(worst, 1.1 * gap)
+    return worst
 
 
 def _untouched(wire, index, data, removed_pts, vtol):

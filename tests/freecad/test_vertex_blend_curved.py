@@ -1,7 +1,7 @@
 """Setback corners on curved base faces beyond the cylinder (issue 5, item 2).
 
-Five corners of ``vertex_blend_curved_cases`` (a cone, a conical hole, a spherical dome, a
-B-spline bump, each with two planes; two crossing cylinders with one plane) through
+Six corners of ``vertex_blend_curved_cases`` (a cone, a conical hole, a spherical dome, a
+sphere octant, a B-spline bump, each with two planes; two crossing cylinders with one plane) through
 ``freecad_blend.blend`` at the default setback and at 2 r, measured on the result; the spring
 fit's knot insertion on a curved face; the face projectors (closed form and spline Newton)
 against OCCT, across periodic seams; the base surface's second fundamental form that the IB
@@ -34,6 +34,7 @@ CASES = {
     "sphere": curved.sphere_corner,
     "bspline": curved.bspline_top_corner,
     "two_cylinders": curved.two_cylinders_corner,
+    "sphere_octant": curved.sphere_octant,
 }
 # the two-cylinder corner at 3.5-5 mm: one centre face folds (BOP self-intersection), so only its
 # default setback is asserted (docs/vertex-blends.md, "Curved base faces"); the cone at 3 r cuts
@@ -121,22 +122,40 @@ def test_cone_hole_spring_needs_a_knot_at_a_longer_setback():
     assert rep["spring_deviation"][cone] <= 1e-4
 
 
+def _pcurve_gap(face, edge, samples=200):
+    """Largest distance between ``edge`` and ``face``'s surface along its pcurve (same t)."""
+    c2d, a, b = face.curveOnSurface(edge)
+    gap = 0.0
+    for t in np.linspace(a, b, samples):
+        uv = c2d.value(float(t))
+        gap = max(gap, (face.Surface.value(uv.x, uv.y) - edge.valueAt(float(t))).Length)
+    return gap
+
+
 @pytest.mark.freecad
-def test_sphere_octant_keeps_its_sphere_face():
+@pytest.mark.parametrize("which", ["default", "2r"])
+def test_sphere_octant_keeps_its_sphere_face(which):
     # the blended meridian runs into the pole: the pole's edge is consumed, and the rebuilt sphere
-    # face is the octant less the blends (it was the sphere's complement, 4533 mm^2 for 628);
-    # check(True) still reports an invalid curve near the pole (not asserted; see the docs)
-    label, shape, names, radius, _ = curved.sphere_octant()
-    result = freecad_blend.blend(shape, names, radius)
+    # face is the octant less the blends (it was the sphere's complement, 4533 mm^2 for 628); the
+    # meridian blend's contact curve passes 6.4 deg from the pole, where ShapeFix's pcurve was
+    # 2.6e-3 mm off: the face is rebuilt on the same sphere with its poles turned away
+    label, shape, result, rep = _blend("sphere_octant", which)
     solid = result.shape
-    assert solid.isValid() and len(solid.Solids) == 1
     (sphere,) = [f for f in shape.Faces if isinstance(f.Surface, Part.Sphere)]
     (rebuilt,) = [f for f in solid.Faces if isinstance(f.Surface, Part.Sphere)]
     assert 0.6 * sphere.Area < rebuilt.Area < sphere.Area
     assert 0.0 < shape.Volume - solid.Volume < 0.05 * shape.Volume
-    (rep,) = result.report.vertices.values()
-    assert max(rep["measured"][k]["angle"] for k in EXACT) <= 0.01
-    assert rep["measured"]["transitional-base"]["angle"] <= 0.1
+    # the same sphere
+    assert rebuilt.Surface.Radius == pytest.approx(20.0, abs=1e-12)
+    assert (rebuilt.Surface.Center - sphere.Surface.Center).Length <= 1e-12
+    # every boundary point of the rebuilt face is far from the poles of its surface (> 40 deg)
+    axis = np.array(rebuilt.Surface.Axis)
+    pts = np.array([p for e in rebuilt.Edges for p in e.discretize(50)]) / 20.0
+    assert np.abs(pts @ axis).max() < math.cos(math.radians(40.0))
+    # and every pcurve is within its edge's tolerance, which is within the spring tolerance
+    for edge in rebuilt.Edges:
+        gap = _pcurve_gap(rebuilt, edge)
+        assert gap <= edge.Tolerance <= 1e-4, (gap, edge.Tolerance)
 
 
 @pytest.mark.freecad
