@@ -181,15 +181,17 @@ def rebuild_face(face, edges, *, tol=1e-7, wires=()):
     (outer, outer_kept), holes = all_wires[0], all_wires[1:]
     orig_area = face.Area
     planar = isinstance(face.Surface, Part.Plane)
-    surface = face.Surface
-    if isinstance(surface, Part.Sphere) and not wires:
-        surface = _sphere_away_from_poles(surface, edges)
+    turned = None
+    if isinstance(face.Surface, Part.Sphere) and not wires:
+        turned = _sphere_away_from_poles(face.Surface, edges)
     best = None
     for rev_outer in (False, True) if not outer_kept else (False,):
         for rev_holes in (False, True):
             try:
                 w0 = outer.reversed() if rev_outer else outer
-                f = Part.Face(surface, w0)
+                # a fresh surface for every try (measured: reusing one surface object across
+                # the tries made a torus face its complement)
+                f = Part.Face(face.Surface if turned is None else turned.copy(), w0)
                 if holes:
                     f.cutHoles([h.reversed() if rev_holes and not kept else h for h, kept in holes])
                 # on a plane OCCT computes the pcurves itself; elsewhere ShapeFix projects them
@@ -234,7 +236,7 @@ no pole edge left in it, is rebuilt on the same sphere parametrised with its pol
 
 
 def _sphere_away_from_poles(sphere, edges):
-    """``sphere``, or the same sphere with its axis turned so that the new boundary ``edges`` stay
+    """None, or the same sphere with its axis turned so that the new boundary ``edges`` stay
     away from its poles and its seam, when they pass near a pole that is no longer a boundary.
 
     ShapeFix projects the pcurves of the new edges on the sphere's (u, v); near a pole u turns fast
@@ -242,12 +244,12 @@ def _sphere_away_from_poles(sphere, edges):
     runs into the pole: the contact curve passes 6.4 deg from it and its pcurve was 2.6e-3 mm off
     the 3D curve, so ``check(True)`` failed and the checker measured a 5.2e-4 mm gap on that seam).
     The new axis is perpendicular to the boundary's mean direction ``c`` (the one, every 5 deg,
-    whose poles are farthest from the boundary) and the seam is the meridian opposite ``c``. The
-    sphere is kept where the boundary runs through a pole (a pole edge), is not within one
+    whose poles are farthest from the boundary) and the seam is the meridian opposite ``c``. None
+    (the sphere is kept) where the boundary runs through a pole (a pole edge), is not within one
     hemisphere, or would come no farther from the new poles.
     """
     if any(e.Degenerated for e in edges):
-        return sphere
+        return None
     centre = arr(sphere.Center)
     axis = arr(sphere.Axis)
     dirs = []
@@ -257,11 +259,11 @@ def _sphere_away_from_poles(sphere, edges):
     dirs = np.concatenate(dirs)
     old_reach = float(np.abs(dirs @ axis).max())
     if old_reach < np.cos(np.radians(POLE_ANGLE)):
-        return sphere
+        return None
     c = dirs.mean(axis=0)
     c /= np.linalg.norm(c)
     if float((dirs @ c).min()) <= 0.05:
-        return sphere
+        return None
     e1 = np.cross(c, axis if abs(float(c @ axis)) < 0.9 else np.array([1.0, 0.0, 0.0]))
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(c, e1)
@@ -270,7 +272,7 @@ def _sphere_away_from_poles(sphere, edges):
     reach = np.abs(dirs @ axes.T).max(axis=0)
     k = int(np.argmin(reach))
     if reach[k] >= old_reach:
-        return sphere
+        return None
     z_new = axes[k]
     x_new = -c
     x_old = arr(sphere.value(0.0, 0.0)) - centre
