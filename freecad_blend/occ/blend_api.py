@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import logging
+import re
 import time
 from dataclasses import dataclass, field
 
@@ -135,6 +136,10 @@ def _check_setback_keys(setback, corners):
             raise BlendError(f"{vname}: setback {value} mm must be positive", place=str(vname))
 
 
+#: the keyword options of :func:`blend` (see its docstring)
+OPTIONS = ("check", "propagate", "stages", "virtual_vertex")
+
+
 def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     """Blend ``edges`` of ``shape`` with rolling-ball blends and return a BlendResult.
 
@@ -167,6 +172,16 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
         setback; :func:`freecad_blend.occ.vertex_blend.blend_vertex`).
     Raises BlendError naming the edge or vertex and the reason.
     """
+    unknown = sorted(set(options) - set(OPTIONS))
+    if unknown:
+        raise BlendError(
+            f"blend: unknown option {', '.join(unknown)}; the options are {', '.join(OPTIONS)}"
+        )
+    stages = options.get("stages", "auto")
+    if stages != "auto" and (isinstance(stages, bool) or stages not in (1, 2)):
+        # checked here, before any blend is built (in the corner it would be retried as a
+        # failed corner at every setback of the default's search)
+        raise BlendError(f'blend: stages must be "auto", 1 or 2, got {stages!r}')
     virtual = options.pop("virtual_vertex", None)
     if isinstance(edges, str) and edges == "all":  # whole solid: the global planner picks edges
         from freecad_blend.occ.global_blend import expand_all
@@ -300,7 +315,7 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
     for vname, joint in joints.items():
         _check_joint_sections(vname, [blends[n] for n in joint.edges], tolerance)
 
-    def build_corners():
+    def build_corners(reuse=None):
         return _corners(
             shape,
             corners,
@@ -311,6 +326,7 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
             vertex_module,
             tolerance,
             options.get("stages", "auto"),
+            reuse=reuse,
         )
 
     vertex_blends, tries = build_corners()
@@ -383,11 +399,16 @@ def blend(shape, edges, radius, *, setback=None, tolerance=1e-4, **options):
             )
             if not grown:
                 raise
+            # only the grown corners and their neighbours along the rebuilt edge blends are
+            # built again; every other corner keeps the vertex blend it has
+            affected = set(grown)
             for vname in grown:
                 for n in corners[vname]:
                     blends[n] = edge_blend_of(n)
+                    affected.update(end.vertex for end in blends[n].ends)
+            reuse = {v: vb for v, vb in vertex_blends.items() if v not in affected}
             earlier = tries
-            vertex_blends, tries = build_corners()
+            vertex_blends, tries = build_corners(reuse)
             for vname, listed in earlier.items():
                 tries[vname] = listed + [t for t in tries[vname] if t not in listed]
     roles["base"] = [solid_face for solid_face in _base_faces(solid, roles)]
@@ -445,20 +466,30 @@ def _check_mixed_corners(solid, corners, blends, defaulted):
         ) from None
 
 
+def _largest_setback(shape, vname, corners, blends, setbacks, vertex_module) -> float:
+    """The largest setback the edges at ``vname`` allow, less the setbacks at their other ends
+    where those are corners too (``vertex_blend.largest_setback``)."""
+    others = {}
+    for n in corners[vname]:
+        for end in blends[n].ends:
+            if end.vertex != vname and end.vertex in setbacks:
+                others[n] = setbacks[end.vertex]
+    return vertex_module.largest_setback(shape, vname, corners[vname], others)
+
+
 def _grow_defaulted(shape, corners, blends, setbacks, defaulted, vertex_module, tries, err):
     """After the solid failed to build (``err``), grow the default setbacks of the corners it
-    names (all defaulted corners when it names none) by ``SETBACK_GROWTH``, up to the largest the
-    edges allow; returns the vertices grown (empty when none can grow: the caller raises)."""
-    named = {v for v in defaulted if v in str(err)}
+    names (all defaulted corners when it names no vertex, none when it names only corners whose
+    setbacks were given) by ``SETBACK_GROWTH``, up to the largest the edges allow; returns the
+    vertices grown (empty when none can grow: the caller raises)."""
+    places = set(re.findall(r"\bVertex\d+\b", str(err)))
+    named = places & set(defaulted)
+    if places and not named:
+        return []  # the failure is at corners whose setbacks were given: nothing to grow
     candidates = sorted(named or defaulted)
     grown = []
     for vname in candidates:
-        others = {}
-        for n in corners[vname]:
-            for end in blends[n].ends:
-                if end.vertex != vname and end.vertex in setbacks:
-                    others[n] = setbacks[end.vertex]
-        top = vertex_module.largest_setback(shape, vname, corners[vname], others)
+        top = _largest_setback(shape, vname, corners, blends, setbacks, vertex_module)
         d = setbacks[vname]
         if d >= top * (1.0 - 1e-9):
             continue
@@ -523,9 +554,21 @@ def _virtual_corners(shape, edges, radius):
 
 
 def _corners(
-    shape, corners, blends, setbacks, defaulted, edge_blend_of, vertex_module, tol, stages="auto"
+    shape,
+    corners,
+    blends,
+    setbacks,
+    defaulted,
+    edge_blend_of,
+    vertex_module,
+    tol,
+    stages="auto",
+    reuse=None,
 ):
     """Build the vertex blend of every corner; returns ({vertex: VertexBlend}, {vertex: tries}).
+
+    ``reuse``: vertex blends already built (their corners and edge blends unchanged since), kept
+    as they are unless a neighbouring corner's setback moves.
 
     Where the setback is the default (``defaulted``) and the corner fails (refused: a spring
     turns back, the patches miss G1 or fold, OCCT refuses a face) or is built but misses the
@@ -539,19 +582,14 @@ def _corners(
     every try. A setback the user gave is never changed: its failure is raised as it is.
     """
     vb_mod = vertex_module
-    built: dict = {}
+    built: dict = dict(reuse or {})
     tries: dict = {v: [] for v in corners}
-    pending = sorted(corners)
+    pending = sorted(v for v in corners if v not in built)
     fallback: dict = {}  # vertex -> (inner angle, setback) of its best try that built
     settled = set()  # vertices back at their fallback setback: kept as they build
 
     def largest(vname):
-        others = {}
-        for n in corners[vname]:
-            for end in blends[n].ends:
-                if end.vertex != vname and end.vertex in setbacks:
-                    others[n] = setbacks[end.vertex]
-        return vb_mod.largest_setback(shape, vname, corners[vname], others)
+        return _largest_setback(shape, vname, corners, blends, setbacks, vb_mod)
 
     def grow(vname, why, suggestion=0.0):
         d = setbacks[vname]

@@ -259,14 +259,18 @@ def _spline_projector(face):
         bad = (length < 1e-12) | (tangential > 1e-9 * np.linalg.norm(r, axis=1) + 1e-12)
         normal = normal / np.maximum(length, 1e-300)[:, None]
         for k in np.flatnonzero(bad):
-            pu, pv = surf.parameter(FreeCAD.Vector(*points[k]))
-            q = surf.value(pu, pv)
-            nn = surf.normal(pu, pv)
-            closest[k] = (q.x, q.y, q.z)
-            normal[k] = (nn.x, nn.y, nn.z)
+            closest[k], normal[k] = _occt_foot(surf, points[k])
         return closest, normal
 
     return project
+
+
+def _occt_foot(surf, point):
+    """OCCT's closest point on ``surf`` to ``point`` and the unit normal there (two 3-tuples)."""
+    u, v = surf.parameter(FreeCAD.Vector(*point))
+    q = surf.value(u, v)
+    nn = surf.normal(u, v)
+    return (q.x, q.y, q.z), (nn.x, nn.y, nn.z)
 
 
 def _projector(face):
@@ -296,11 +300,7 @@ def _projector(face):
         closest = np.zeros_like(points)
         normals = np.zeros_like(points)
         for k, p in enumerate(points):
-            u, v = surf.parameter(FreeCAD.Vector(*p))
-            q = surf.value(u, v)
-            nn = surf.normal(u, v)
-            closest[k] = (q.x, q.y, q.z)
-            normals[k] = (nn.x, nn.y, nn.z)
+            closest[k], normals[k] = _occt_foot(surf, p)
         return closest, normals
 
     return project

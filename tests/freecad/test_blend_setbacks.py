@@ -77,3 +77,19 @@ def test_star_default_fills_corners_without_their_own(box):
 def test_setbacks_that_would_be_ignored_are_refused(box, setback, message):
     with pytest.raises(BlendError, match=message):
         freecad_blend.blend(box, CORNER, 4.0, setback=setback)
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"setbak": 3.0}, "unknown option setbak"),
+        ({"stages": 3}, 'stages must be "auto", 1 or 2, got 3'),
+        ({"stages": "two"}, "stages must be"),
+    ],
+)
+def test_bad_options_are_refused_before_any_blend_is_built(box, options, message):
+    # a misspelt option would otherwise be ignored silently, and a bad stages value would be
+    # retried as a failed corner at every setback of the default's search
+    with pytest.raises(BlendError, match=message) as err:
+        freecad_blend.blend(box, CORNER, 2.0, **options)
+    assert "tried" not in str(err.value)
